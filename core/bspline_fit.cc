@@ -1,0 +1,239 @@
+#include "core/bspline_fit.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <map>
+#include <utility>
+
+#include "Eigen/SparseCholesky"
+#include "Eigen/SparseCore"
+#include "absl/strings/str_format.h"
+
+namespace smoothd {
+namespace {
+
+using SparseMatrix = Eigen::SparseMatrix<double>;
+using BandSolver = Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::NaturalOrdering<int>>;
+
+// Adds b b^T (p + 1 values, starting at basis function `first`) to a lower band.
+void AddOuter(std::vector<double>& band, int p, int64_t first, const double* b, double sign) {
+  const int64_t width = p + 1;
+  for (int a = 0; a <= p; ++a) {
+    double* column = band.data() + (first + a) * width;
+    for (int d = 0; a + d <= p; ++d) column[d] += sign * b[a] * b[a + d];
+  }
+}
+
+SparseMatrix BandToSparse(const std::vector<double>& band, int p, int64_t m) {
+  std::vector<Eigen::Triplet<double>> entries;
+  entries.reserve(band.size());
+  for (int64_t i = 0; i < m; ++i) {
+    for (int d = 0; d <= p && i + d < m; ++d) {
+      entries.emplace_back(static_cast<int>(i + d), static_cast<int>(i),
+                           band[static_cast<size_t>(i * (p + 1) + d)]);
+    }
+  }
+  SparseMatrix g(static_cast<int>(m), static_cast<int>(m));
+  g.setFromTriplets(entries.begin(), entries.end());
+  return g;
+}
+
+// lambda D2^T D2, lower triangle: the second-difference penalty of Eilers & Marx.
+SparseMatrix SecondDifferencePenalty(int64_t m, double lambda) {
+  constexpr std::array<double, 3> kD2 = {1.0, -2.0, 1.0};
+  std::vector<Eigen::Triplet<double>> entries;
+  for (int64_t r = 0; r + 2 < m; ++r) {
+    for (int a = 0; a < 3; ++a) {
+      for (int b = 0; b <= a; ++b) {
+        entries.emplace_back(static_cast<int>(r + a), static_cast<int>(r + b),
+                             lambda * kD2[static_cast<size_t>(a)] * kD2[static_cast<size_t>(b)]);
+      }
+    }
+  }
+  SparseMatrix penalty(static_cast<int>(m), static_cast<int>(m));
+  penalty.setFromTriplets(entries.begin(), entries.end());
+  return penalty;
+}
+
+// Factors g; false when it is singular or numerically so (a pivot below kSingularPivot of the
+// largest diagonal entry).
+bool FactorWellPosed(const SparseMatrix& g, double max_diagonal, BandSolver& solver) {
+  solver.compute(g);
+  if (solver.info() != Eigen::Success) return false;
+  const double floor = BSplineParams::kSingularPivot * max_diagonal;
+  return (solver.vectorD().array() > floor).all();
+}
+
+}  // namespace
+
+absl::Status ValidateBSplineParams(const BSplineParams& params) {
+  if (params.degree < 1 || params.degree > kMaxBSplineDegree) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "bspline.degree = %d: must be between 1 and %d", params.degree, kMaxBSplineDegree));
+  }
+  if (params.control_points < params.degree + 1) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("bspline.control_points = %d is below degree + 1 = %d",
+                        params.control_points, params.degree + 1));
+  }
+  if (!std::isfinite(params.gap_penalty) || params.gap_penalty <= 0.0) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "bspline.gap_penalty = %g: must be a finite number > 0", params.gap_penalty));
+  }
+  return absl::OkStatus();
+}
+
+BSplineAccumulator::BSplineAccumulator(const BSplineParams& params, KnotVector knots,
+                                       int64_t frames, int64_t channels, double frame_rate)
+    : params_(params),
+      knots_(std::move(knots)),
+      frames_(frames),
+      channels_(channels),
+      frame_rate_(frame_rate),
+      gram_(static_cast<size_t>(params.control_points * (params.degree + 1)), 0.0),
+      rhs_(FrameMatrix::Zero(params.control_points, channels)),
+      gaps_(static_cast<size_t>(channels)),
+      valid_(static_cast<size_t>(channels), 0) {}
+
+absl::StatusOr<BSplineAccumulator> BSplineAccumulator::Create(const BSplineParams& params,
+                                                              int64_t frames, int64_t channels,
+                                                              double frame_rate) {
+  if (absl::Status s = ValidateBSplineParams(params); !s.ok()) return s;
+  if (absl::Status s = ValidateClipShape(frames, channels, frame_rate); !s.ok()) return s;
+  if (params.control_points > frames) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "bspline.control_points = %d exceeds the clip's %d frames: the fit needs at least one "
+        "sample per control point (control_points = frames interpolates)",
+        params.control_points, frames));
+  }
+  KnotVector knots = KnotVector::ClampedUniform(params.degree, params.control_points, 0.0,
+                                                FrameTime(frames - 1, frame_rate));
+  return BSplineAccumulator(params, std::move(knots), frames, channels, frame_rate);
+}
+
+absl::Status BSplineAccumulator::AddFrames(absl::Span<const double> chunk) {
+  if (chunk.size() % static_cast<size_t>(channels_) != 0) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "chunk has %d values, not a whole number of %d-channel frames", chunk.size(), channels_));
+  }
+  const int64_t count = static_cast<int64_t>(chunk.size()) / channels_;
+  if (next_frame_ + count > frames_) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "chunk brings the clip to %d frames, more than the %d declared", next_frame_ + count,
+        frames_));
+  }
+  const int p = params_.degree;
+  std::array<double, kMaxBSplineDegree + 1> b{};
+  for (int64_t i = 0; i < count; ++i) {
+    const int64_t frame = next_frame_ + i;
+    const double* y = chunk.data() + i * channels_;
+    Eigen::Map<const Eigen::RowVectorXd> row(y, channels_);
+    if (!row.allFinite()) {
+      for (int64_t c = 0; c < channels_; ++c) {
+        if (std::isinf(y[c])) return InfiniteSampleError(frame, c, y[c]);
+      }
+    }
+    const double t = FrameTime(frame, frame_rate_);
+    const int64_t span = knots_.Span(t);
+    knots_.Basis(span, t, b.data());
+    const int64_t first = span - p;
+    AddOuter(gram_, p, first, b.data(), +1.0);
+    if (row.allFinite()) {
+      for (int a = 0; a <= p; ++a) rhs_.row(first + a) += b[static_cast<size_t>(a)] * row;
+      for (int64_t& v : valid_) ++v;
+      continue;
+    }
+    for (int64_t c = 0; c < channels_; ++c) {
+      if (std::isnan(y[c])) {
+        std::vector<Gap>& gaps = gaps_[static_cast<size_t>(c)];
+        if (!gaps.empty() && gaps.back().first + gaps.back().count == frame) {
+          ++gaps.back().count;
+        } else {
+          gaps.push_back(Gap{frame, 1});
+        }
+        continue;
+      }
+      ++valid_[static_cast<size_t>(c)];
+      for (int a = 0; a <= p; ++a) rhs_(first + a, c) += b[static_cast<size_t>(a)] * y[c];
+    }
+  }
+  next_frame_ += count;
+  return absl::OkStatus();
+}
+
+absl::StatusOr<BSplineFit> BSplineAccumulator::Solve() const {
+  if (next_frame_ != frames_) {
+    return absl::FailedPreconditionError(absl::StrFormat(
+        "clip has %d frames of the %d declared", next_frame_, frames_));
+  }
+  const int p = params_.degree;
+  const int64_t m = params_.control_points;
+  for (int64_t c = 0; c < channels_; ++c) {
+    const int64_t valid = valid_[static_cast<size_t>(c)];
+    if (valid == 0) {
+      return absl::InvalidArgumentError(absl::StrFormat(
+          "clip channel %d has no valid sample: every one of its %d samples is NaN", c, frames_));
+    }
+    if (m > valid) {
+      return absl::InvalidArgumentError(absl::StrFormat(
+          "bspline.control_points = %d exceeds the %d valid samples of channel %d", m, valid, c));
+    }
+  }
+  // Channels with the same gaps share one normal matrix, hence one factorization.
+  std::map<std::vector<Gap>, std::vector<int64_t>> groups;
+  for (int64_t c = 0; c < channels_; ++c) groups[gaps_[static_cast<size_t>(c)]].push_back(c);
+
+  BSplineFit fit{BSplineCurve(knots_, FrameMatrix::Zero(m, channels_)),
+                 std::vector<bool>(static_cast<size_t>(channels_), false), gaps_, 0};
+  FrameMatrix coefficients(m, channels_);
+  std::array<double, kMaxBSplineDegree + 1> b{};
+  for (const auto& [gaps, members] : groups) {
+    std::vector<double> band = gram_;
+    for (const Gap& gap : gaps) {  // The missing frames leave the normal matrix.
+      for (int64_t f = gap.first; f < gap.first + gap.count; ++f) {
+        const double t = FrameTime(f, frame_rate_);
+        const int64_t span = knots_.Span(t);
+        knots_.Basis(span, t, b.data());
+        AddOuter(band, p, span - p, b.data(), -1.0);
+      }
+    }
+    double max_diagonal = 0.0;
+    for (int64_t i = 0; i < m; ++i) {
+      max_diagonal = std::max(max_diagonal, band[static_cast<size_t>(i * (p + 1))]);
+    }
+    const SparseMatrix g = BandToSparse(band, p, m);
+    BandSolver solver;
+    bool regularized = false;
+    if (!FactorWellPosed(g, max_diagonal, solver)) {
+      regularized = true;
+      const SparseMatrix penalized = g + SecondDifferencePenalty(m, params_.gap_penalty * max_diagonal);
+      if (!FactorWellPosed(penalized, max_diagonal * params_.gap_penalty, solver)) {
+        return absl::InternalError(absl::StrFormat(
+            "bspline: the penalized normal matrix of channel %d is singular", members.front()));
+      }
+    }
+    Eigen::MatrixXd rhs(m, static_cast<Eigen::Index>(members.size()));
+    for (size_t k = 0; k < members.size(); ++k) rhs.col(static_cast<Eigen::Index>(k)) = rhs_.col(members[k]);
+    const Eigen::MatrixXd solution = solver.solve(rhs);
+    for (size_t k = 0; k < members.size(); ++k) {
+      coefficients.col(members[k]) = solution.col(static_cast<Eigen::Index>(k));
+      fit.regularized[static_cast<size_t>(members[k])] = regularized;
+    }
+    ++fit.factorizations;
+  }
+  fit.curve = BSplineCurve(knots_, std::move(coefficients));
+  return fit;
+}
+
+absl::StatusOr<BSplineFit> FitBSpline(const ClipView& clip, const BSplineParams& params) {
+  if (absl::Status s = ValidateBSplineParams(params); !s.ok()) return s;
+  if (absl::Status s = ValidateClip(clip); !s.ok()) return s;
+  absl::StatusOr<BSplineAccumulator> acc =
+      BSplineAccumulator::Create(params, clip.frames, clip.channels, clip.frame_rate);
+  if (!acc.ok()) return acc.status();
+  if (absl::Status s = acc->AddFrames(clip.samples); !s.ok()) return s;
+  return acc->Solve();
+}
+
+}  // namespace smoothd

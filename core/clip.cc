@@ -1,0 +1,59 @@
+#include "core/clip.h"
+
+#include <cmath>
+#include <vector>
+
+#include "absl/strings/str_format.h"
+
+namespace smoothd {
+
+absl::Status ValidateClipShape(int64_t frames, int64_t channels, double frame_rate) {
+  if (frames <= 0) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("clip.frames = %d: a clip needs at least one frame", frames));
+  }
+  if (channels <= 0) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("clip.channels = %d: a clip needs at least one channel", channels));
+  }
+  if (!std::isfinite(frame_rate) || frame_rate <= 0.0) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "clip.frame_rate = %g: must be a finite number of frames per second > 0", frame_rate));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status InfiniteSampleError(int64_t frame, int64_t channel, double value) {
+  return absl::InvalidArgumentError(absl::StrFormat(
+      "clip sample at frame %d, channel %d is %s: samples must be finite (NaN marks a missing "
+      "sample)", frame, channel, value > 0 ? "+Inf" : "-Inf"));
+}
+
+absl::Status ValidateClip(const ClipView& clip) {
+  if (absl::Status s = ValidateClipShape(clip.frames, clip.channels, clip.frame_rate); !s.ok()) {
+    return s;
+  }
+  if (static_cast<int64_t>(clip.samples.size()) != clip.frames * clip.channels) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "clip.samples has %d values, expected frames x channels = %d x %d = %d",
+        clip.samples.size(), clip.frames, clip.channels, clip.frames * clip.channels));
+  }
+  std::vector<bool> has_valid(static_cast<size_t>(clip.channels), false);
+  for (int64_t f = 0; f < clip.frames; ++f) {
+    for (int64_t c = 0; c < clip.channels; ++c) {
+      const double v = clip.at(f, c);
+      if (std::isinf(v)) return InfiniteSampleError(f, c, v);
+      if (!std::isnan(v)) has_valid[static_cast<size_t>(c)] = true;
+    }
+  }
+  for (int64_t c = 0; c < clip.channels; ++c) {
+    if (!has_valid[static_cast<size_t>(c)]) {
+      return absl::InvalidArgumentError(absl::StrFormat(
+          "clip channel %d has no valid sample: every one of its %d samples is NaN", c,
+          clip.frames));
+    }
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace smoothd

@@ -202,6 +202,20 @@ TEST(BSplineFitTest, LongGapIsFilledSmoothlyWithTheGapPenalty) {
   EXPECT_LT(max_second, 1e-3);
 }
 
+TEST(BSplineFitTest, OneHourClipWithFortyThousandControlPointsFits) {
+  // 432,000 frames (1 h at 120 Hz), m = 40,000: the band solver needs O(m p) memory, where a
+  // dense m x m normal matrix would take 12.8 GB. A 0.2 Hz sine (h = 10.8 frames a span) is
+  // fitted within the cubic-spline bound 5 h^4 |f| / 384 (h = 0.09 s, |f| = (0.4 pi)^4).
+  const int64_t n = 432000;
+  const double w = 0.4 * M_PI;
+  FrameMatrix clip(n, 1);
+  for (int64_t f = 0; f < n; ++f) clip(f, 0) = std::sin(w * FrameTime(f, kRate));
+  const BSplineFit fit = Fit(clip, 3, 40000);
+  const FrameMatrix out = fit.curve.EvaluateFrames(0, n, kRate);
+  const double h = (n - 1) / kRate / (40000 - 3);
+  EXPECT_LT((out - clip).cwiseAbs().maxCoeff(), 5 * std::pow(h, 4) * std::pow(w, 4) / 384);
+}
+
 TEST(BSplineFitTest, InvalidParametersAndInputsNameTheField) {
   FrameMatrix clip = FrameMatrix::Constant(10, 1, 1.0);
   const ClipView view = ClipView::Of(clip, kRate);

@@ -25,6 +25,18 @@ void AddOuter(std::vector<double>& band, int p, int64_t first, const double* b, 
   }
 }
 
+// x^T G x for the symmetric G whose lower band is stored.
+double BandQuadraticForm(const std::vector<double>& band, int p, const Eigen::VectorXd& x) {
+  const int64_t m = x.size();
+  double sum = 0.0;
+  for (int64_t i = 0; i < m; ++i) {
+    const double* column = band.data() + i * (p + 1);
+    sum += column[0] * x[i] * x[i];
+    for (int d = 1; d <= p && i + d < m; ++d) sum += 2.0 * column[d] * x[i] * x[i + d];
+  }
+  return sum;
+}
+
 SparseMatrix BandToSparse(const std::vector<double>& band, int p, int64_t m) {
   std::vector<Eigen::Triplet<double>> entries;
   entries.reserve(band.size());
@@ -94,7 +106,8 @@ BSplineAccumulator::BSplineAccumulator(const BSplineParams& params, KnotVector k
       gram_(static_cast<size_t>(params.control_points * (params.degree + 1)), 0.0),
       rhs_(FrameMatrix::Zero(params.control_points, channels)),
       gaps_(static_cast<size_t>(channels)),
-      valid_(static_cast<size_t>(channels), 0) {}
+      valid_(static_cast<size_t>(channels), 0),
+      sum_squares_(static_cast<size_t>(channels), 0.0) {}
 
 absl::StatusOr<BSplineAccumulator> BSplineAccumulator::Create(const BSplineParams& params,
                                                               int64_t frames, int64_t channels,
@@ -141,7 +154,10 @@ absl::Status BSplineAccumulator::AddFrames(absl::Span<const double> chunk) {
     AddOuter(gram_, p, first, b.data(), +1.0);
     if (row.allFinite()) {
       for (int a = 0; a <= p; ++a) rhs_.row(first + a) += b[static_cast<size_t>(a)] * row;
-      for (int64_t& v : valid_) ++v;
+      for (int64_t c = 0; c < channels_; ++c) {
+        ++valid_[static_cast<size_t>(c)];
+        sum_squares_[static_cast<size_t>(c)] += y[c] * y[c];
+      }
       continue;
     }
     for (int64_t c = 0; c < channels_; ++c) {
@@ -155,6 +171,7 @@ absl::Status BSplineAccumulator::AddFrames(absl::Span<const double> chunk) {
         continue;
       }
       ++valid_[static_cast<size_t>(c)];
+      sum_squares_[static_cast<size_t>(c)] += y[c] * y[c];
       for (int a = 0; a <= p; ++a) rhs_(first + a, c) += b[static_cast<size_t>(a)] * y[c];
     }
   }
@@ -185,7 +202,8 @@ absl::StatusOr<BSplineFit> BSplineAccumulator::Solve() const {
   for (int64_t c = 0; c < channels_; ++c) groups[gaps_[static_cast<size_t>(c)]].push_back(c);
 
   BSplineFit fit{BSplineCurve(knots_, FrameMatrix::Zero(m, channels_)),
-                 std::vector<bool>(static_cast<size_t>(channels_), false), gaps_, 0};
+                 std::vector<bool>(static_cast<size_t>(channels_), false), gaps_,
+                 std::vector<double>(static_cast<size_t>(channels_), 0.0), 0};
   FrameMatrix coefficients(m, channels_);
   std::array<double, kMaxBSplineDegree + 1> b{};
   for (const auto& [gaps, members] : groups) {
@@ -217,8 +235,15 @@ absl::StatusOr<BSplineFit> BSplineAccumulator::Solve() const {
     for (size_t k = 0; k < members.size(); ++k) rhs.col(static_cast<Eigen::Index>(k)) = rhs_.col(members[k]);
     const Eigen::MatrixXd solution = solver.solve(rhs);
     for (size_t k = 0; k < members.size(); ++k) {
-      coefficients.col(members[k]) = solution.col(static_cast<Eigen::Index>(k));
-      fit.regularized[static_cast<size_t>(members[k])] = regularized;
+      const int64_t c = members[k];
+      const Eigen::VectorXd x = solution.col(static_cast<Eigen::Index>(k));
+      coefficients.col(c) = x;
+      fit.regularized[static_cast<size_t>(c)] = regularized;
+      // |y - B x|^2 = y^T y - 2 x^T (B^T y) + x^T G x, clamped at 0 against rounding.
+      const double rss = sum_squares_[static_cast<size_t>(c)] - 2.0 * x.dot(rhs_.col(c)) +
+                         BandQuadraticForm(band, p, x);
+      fit.residual_rms[static_cast<size_t>(c)] =
+          std::sqrt(std::max(0.0, rss) / static_cast<double>(valid_[static_cast<size_t>(c)]));
     }
     ++fit.factorizations;
   }

@@ -53,6 +53,9 @@ struct BSplineFit {
   // Per channel: whether the gap penalty was needed, and the gaps that the curve fills.
   std::vector<bool> regularized;
   std::vector<std::vector<Gap>> gaps;
+  // Per channel: sqrt(mean((C(t_j) - y_j)^2)) over the valid samples, from the normal equations
+  // (|y - B P|^2 = y^T y - 2 P^T B^T y + P^T G P), so without the samples.
+  std::vector<double> residual_rms;
   int64_t factorizations = 0;  // Distinct missing-sample patterns solved.
 };
 
@@ -88,6 +91,7 @@ class BSplineAccumulator {
   FrameMatrix rhs_;  // m x c: sum_j B_j y_j over the valid samples of each channel.
   std::vector<std::vector<Gap>> gaps_;  // Per channel, in frame order.
   std::vector<int64_t> valid_;          // Valid samples per channel.
+  std::vector<double> sum_squares_;     // sum y^2 over the valid samples, per channel.
 };
 
 // Fits every channel of a whole clip.

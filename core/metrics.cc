@@ -24,11 +24,19 @@ void SmoothnessSeries::Add(double y) {
   prev = y;
 }
 
-void MetricsAccumulator::Add(double before, double after) {
+void MetricsAccumulator::AddBefore(double before) {
   before_.Add(before);
-  after_.Add(after);
+  if (!std::isnan(before)) ++valid_;
+}
+
+void MetricsAccumulator::AddAfter(double after) { after_.Add(after); }
+
+void MetricsAccumulator::SetResidualRms(double rms) { residual_rms_ = rms; }
+
+void MetricsAccumulator::Add(double before, double after) {
+  AddBefore(before);
+  AddAfter(after);
   if (std::isnan(before)) return;
-  ++valid_;
   const double dev = after - before;
   if (std::isnan(dev)) return;
   sum_sq_dev_ += dev * dev;
@@ -44,8 +52,13 @@ ChannelMetrics MetricsAccumulator::Finish(const ReviewThresholds& thresholds) co
   m.pct_sm1 = PercentChange(m.sm1_before, m.sm1_after);
   m.pct_sm2 = PercentChange(m.sm2_before, m.sm2_after);
   m.valid_samples = valid_;
-  m.rms_deviation = valid_ > 0 ? std::sqrt(sum_sq_dev_ / static_cast<double>(valid_)) : 0.0;
-  m.max_abs_deviation = max_abs_dev_;
+  if (std::isnan(residual_rms_)) {
+    m.rms_deviation = valid_ > 0 ? std::sqrt(sum_sq_dev_ / static_cast<double>(valid_)) : 0.0;
+    m.max_abs_deviation = max_abs_dev_;
+  } else {
+    m.rms_deviation = residual_rms_;
+    m.has_max_abs_deviation = false;
+  }
   m.needs_review = m.pct_sm1 > thresholds.max_pct_sm1;
   return m;
 }

@@ -26,6 +26,7 @@ struct ChannelMetrics {
   double pct_sm2 = 0.0;     // Eq. 12; 0 when SM20 = 0.
   double rms_deviation = 0.0;      // sqrt(mean((out - in)^2)) over the valid input samples.
   double max_abs_deviation = 0.0;  // max |out - in| over the valid input samples.
+  bool has_max_abs_deviation = true;  // False when only the RMS was known (SetResidualRms).
   int64_t valid_samples = 0;       // Input samples that are not NaN.
   bool needs_review = false;       // pct_sm1 > ReviewThresholds::max_pct_sm1.
 };
@@ -49,6 +50,12 @@ struct SmoothnessSeries {
 class MetricsAccumulator {
  public:
   void Add(double before, double after);
+  // For a fit that sees the input and returns the output later (BSplineAccumulator): the input
+  // and output series one at a time, and the RMS deviation the fit computed; the maximum
+  // deviation is then unknown.
+  void AddBefore(double before);
+  void AddAfter(double after);
+  void SetResidualRms(double rms);
   ChannelMetrics Finish(const ReviewThresholds& thresholds = {}) const;
 
  private:
@@ -56,6 +63,7 @@ class MetricsAccumulator {
   double sum_sq_dev_ = 0.0;
   double max_abs_dev_ = 0.0;
   int64_t valid_ = 0;
+  double residual_rms_ = NAN;  // Set by SetResidualRms.
 };
 
 // Metrics of every channel; `before` and `after` must have the same shape.

@@ -216,6 +216,34 @@ TEST(BSplineFitTest, OneHourClipWithFortyThousandControlPointsFits) {
   EXPECT_LT((out - clip).cwiseAbs().maxCoeff(), 5 * std::pow(h, 4) * std::pow(w, 4) / 384);
 }
 
+TEST(BSplineFitTest, ResidualRmsFromTheNormalEquationsEqualsTheDirectOne) {
+  // Identity: |y - B P|^2 = y^T y - 2 P^T B^T y + P^T G P. Compared with the RMS of the
+  // evaluated curve minus the samples, on a noisy mocap-like signal in degrees with a gap.
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.3);
+  const int64_t n = 2000;
+  FrameMatrix clip(n, 2);
+  for (int64_t f = 0; f < n; ++f) {
+    clip(f, 0) = 90 * std::sin(0.004 * f) + noise(rng);
+    clip(f, 1) = -40 + 5 * std::cos(0.01 * f) + noise(rng);
+  }
+  for (int64_t f = 700; f < 704; ++f) clip(f, 1) = NAN;
+  const BSplineFit fit = Fit(clip, 3, 150);
+  const FrameMatrix out = fit.curve.EvaluateFrames(0, n, kRate);
+  for (int64_t c = 0; c < 2; ++c) {
+    double sum = 0.0;
+    int64_t valid = 0;
+    for (int64_t f = 0; f < n; ++f) {
+      if (std::isnan(clip(f, c))) continue;
+      sum += (out(f, c) - clip(f, c)) * (out(f, c) - clip(f, c));
+      ++valid;
+    }
+    const double direct = std::sqrt(sum / valid);
+    EXPECT_NEAR(fit.residual_rms[static_cast<size_t>(c)], direct, 1e-7 * direct) << c;
+    EXPECT_GT(direct, 0.25);  // About the noise's 0.3: the fit is not interpolating.
+  }
+}
+
 TEST(BSplineFitTest, InvalidParametersAndInputsNameTheField) {
   FrameMatrix clip = FrameMatrix::Constant(10, 1, 1.0);
   const ClipView view = ClipView::Of(clip, kRate);

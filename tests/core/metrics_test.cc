@@ -80,6 +80,27 @@ TEST(MetricsTest, DeviationSkipsMissingInputSamples) {
   EXPECT_EQ(m.max_abs_deviation, 2);
 }
 
+TEST(MetricsTest, SeparateInputAndOutputWithAResidualRms) {
+  // The series fed one at a time give the same SM values as Add(); the RMS is the one given,
+  // and the maximum deviation is marked unknown.
+  MetricsAccumulator together, apart;
+  const std::vector<double> in = {0, 1, 4, 9}, out = {0, 2, 4, 6};
+  for (size_t i = 0; i < in.size(); ++i) together.Add(in[i], out[i]);
+  for (double v : in) apart.AddBefore(v);
+  for (double v : out) apart.AddAfter(v);
+  apart.SetResidualRms(0.5);
+  const ChannelMetrics a = together.Finish(), b = apart.Finish();
+  EXPECT_EQ(b.sm1_before, a.sm1_before);
+  EXPECT_EQ(b.sm2_before, a.sm2_before);
+  EXPECT_EQ(b.sm1_after, a.sm1_after);
+  EXPECT_EQ(b.sm2_after, a.sm2_after);
+  EXPECT_EQ(b.valid_samples, 4);
+  EXPECT_EQ(b.rms_deviation, 0.5);
+  EXPECT_FALSE(b.has_max_abs_deviation);
+  EXPECT_TRUE(a.has_max_abs_deviation);
+  EXPECT_EQ(a.max_abs_deviation, 3);
+}
+
 TEST(MetricsTest, ShapeMismatchIsAnError) {
   FrameMatrix a(3, 2), b(3, 1);
   a.setZero();

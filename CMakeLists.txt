@@ -17,6 +17,8 @@ add_compile_options(-Wall -Wextra)
 # Debian's packages only; nothing is fetched at configure time.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(absl CONFIG REQUIRED)
+find_package(Protobuf REQUIRED)
+find_package(gRPC CONFIG REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(proto)

@@ -1,6 +1,4 @@
 # The contract: smoothd.v1, and the standard health service for clients (Debian's grpc-proto).
-find_package(Protobuf REQUIRED)
-find_package(gRPC CONFIG REQUIRED)
 
 set(SMOOTHD_HEALTH_PROTO_DIR /usr/share/grpc-proto CACHE PATH "Where grpc/health/v1/health.proto is")
 

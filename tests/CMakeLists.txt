@@ -14,3 +14,5 @@ function(smoothd_add_tests folder)
 endfunction()
 
 smoothd_add_tests(core smoothd_core)
+smoothd_add_tests(server smoothd_server_lib)
+add_subdirectory(e2e)

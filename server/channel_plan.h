@@ -1,0 +1,39 @@
+// Which filter each channel gets: the default filter and the overrides, resolved into groups
+// of channels that share one filter (one core call each).
+#ifndef SMOOTHD_SERVER_CHANNEL_PLAN_H_
+#define SMOOTHD_SERVER_CHANNEL_PLAN_H_
+
+#include <cstdint>
+#include <string>
+#include "absl/strings/string_view.h"
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "google/protobuf/repeated_field.h"
+#include "server/filter_spec.h"
+#include "smoothd/v1/smoothd.pb.h"
+
+namespace smoothd::server {
+
+struct ChannelGroup {
+  ResolvedFilter filter;
+  std::string field;              // Where the filter was given: "header.overrides[1].filter".
+  std::vector<int64_t> channels;  // Indices into the clip's channels, ascending.
+};
+
+struct ChannelPlan {
+  std::vector<ChannelGroup> groups;
+  std::vector<int64_t> group_of;  // Per channel: its group's index.
+};
+
+// Validates the channel list (non-empty, at most max_channels, names non-empty and unique) and
+// the filters. `field` is the request's message ("header" or "config").
+absl::StatusOr<ChannelPlan> PlanChannels(
+    const google::protobuf::RepeatedPtrField<v1::Channel>& channels,
+    const v1::FilterSpec& filter,
+    const google::protobuf::RepeatedPtrField<v1::ChannelOverride>& overrides, FilterUse use,
+    int64_t max_channels, absl::string_view field);
+
+}  // namespace smoothd::server
+
+#endif  // SMOOTHD_SERVER_CHANNEL_PLAN_H_

@@ -1,0 +1,368 @@
+#include "server/clip_session.h"
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "core/kalman.h"
+#include "core/moving_average.h"
+#include "server/metrics_proto.h"
+#include "server/status.h"
+
+namespace smoothd::server {
+
+// The channels that share one filter, and what the filter needs of them.
+struct ClipSession::Group {
+  ChannelGroup plan;
+  int64_t width() const { return static_cast<int64_t>(plan.channels.size()); }
+  // A B-spline whose clip length is declared is fitted as chunks arrive: the samples are not
+  // kept. Every other filter keeps its channels' samples (frame-major, width() a frame).
+  std::optional<BSplineAccumulator> accumulator;
+  std::vector<double> input;
+  std::vector<MetricsAccumulator> metrics;  // Per channel of the group.
+  // After smoothing: the fitted curve, or the whole output of the other filters.
+  std::optional<BSplineFit> fit;
+  FrameMatrix output;
+};
+
+ClipSession::ClipSession(const ServerLimits& limits) : limits_(limits) {}
+ClipSession::~ClipSession() = default;
+
+std::string ClipSession::filters() const {
+  std::vector<std::string> names;
+  for (const auto& group : groups_) names.emplace_back(group->plan.filter.name());
+  return absl::StrJoin(names, "+");
+}
+
+absl::Status ClipSession::OnRequest(const v1::SmoothClipRequest& request) {
+  switch (request.message_case()) {
+    case v1::SmoothClipRequest::kHeader:
+      if (has_header_) {
+        return absl::InvalidArgumentError(
+            "header: sent again; a clip has one header, in its first request");
+      }
+      return OnHeader(request.header());
+    case v1::SmoothClipRequest::kFrames:
+      if (!has_header_) {
+        return absl::InvalidArgumentError(
+            "frames: sent before the header; the first request must carry the clip header");
+      }
+      return OnFrames(request.frames());
+    case v1::SmoothClipRequest::MESSAGE_NOT_SET:
+      break;
+  }
+  return absl::InvalidArgumentError(
+      absl::StrFormat("request %d: empty; set header or frames", chunks_ + (has_header_ ? 1 : 0)));
+}
+
+absl::Status ClipSession::OnHeader(const v1::ClipHeader& header) {
+  if (!std::isfinite(header.frame_rate()) || header.frame_rate() <= 0.0) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "header.frame_rate = %g: must be a finite number of frames per second > 0",
+        header.frame_rate()));
+  }
+  if (header.frame_count() < 0) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "header.frame_count = %d: must be >= 0 (0 = not known)", header.frame_count()));
+  }
+  if (header.response_chunk_frames() < 0) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "header.response_chunk_frames = %d: must be >= 0 (0 = the server chooses)",
+        header.response_chunk_frames()));
+  }
+  if (header.has_review_max_pct_sm1() && !std::isfinite(header.review_max_pct_sm1())) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "header.review_max_pct_sm1 = %g: must be finite", header.review_max_pct_sm1()));
+  }
+  absl::StatusOr<ChannelPlan> plan =
+      PlanChannels(header.channels(), header.filter(), header.overrides(), FilterUse::kOffline,
+                   limits_.max_channels, "header");
+  if (!plan.ok()) return plan.status();
+  const int64_t channels = header.channels_size();
+  if (header.frame_count() > 0 && header.frame_count() > limits_.max_clip_samples / channels) {
+    return absl::ResourceExhaustedError(absl::StrFormat(
+        "header.frame_count = %d: %d frames x %d channels exceed the server's limit of %d "
+        "samples a clip", header.frame_count(), header.frame_count(), channels,
+        limits_.max_clip_samples));
+  }
+  for (const v1::Channel& channel : header.channels()) channel_names_.push_back(channel.name());
+  group_of_ = plan->group_of;
+  column_in_group_.assign(static_cast<size_t>(channels), 0);
+  valid_.assign(static_cast<size_t>(channels), 0);
+  for (ChannelGroup& planned : plan->groups) {
+    auto group = std::make_unique<Group>();
+    group->plan = std::move(planned);
+    for (size_t k = 0; k < group->plan.channels.size(); ++k) {
+      column_in_group_[static_cast<size_t>(group->plan.channels[k])] = static_cast<int64_t>(k);
+    }
+    group->metrics.resize(group->plan.channels.size());
+    ResolvedFilter& filter = group->plan.filter;
+    if (filter.kind == FilterKind::kBSpline) derivatives_ = std::max(derivatives_, filter.derivatives);
+    if (filter.kind == FilterKind::kBSpline && header.frame_count() > 0) {
+      if (absl::Status s = ResolveControlPoints(filter, header.frame_count(), header.frame_rate(),
+                                                group->plan.field);
+          !s.ok()) {
+        return s;
+      }
+      absl::StatusOr<BSplineAccumulator> acc = BSplineAccumulator::Create(
+          filter.bspline, header.frame_count(), group->width(), header.frame_rate());
+      if (!acc.ok()) return Prefixed(absl::StrCat(group->plan.field, "."), acc.status());
+      group->accumulator.emplace(*std::move(acc));
+    }
+    groups_.push_back(std::move(group));
+  }
+  if (header.response_chunk_frames() > 0) {
+    const int64_t arrays = 1 + derivatives_;
+    const int64_t bytes = header.response_chunk_frames() * channels * arrays * 8;
+    if (bytes > limits_.max_message_bytes) {
+      return absl::InvalidArgumentError(absl::StrFormat(
+          "header.response_chunk_frames = %d: chunks of %d bytes would exceed the server's "
+          "max_message_bytes = %d", header.response_chunk_frames(), bytes,
+          limits_.max_message_bytes));
+    }
+  }
+  thresholds_.max_pct_sm1 =
+      header.has_review_max_pct_sm1() ? header.review_max_pct_sm1() : ReviewThresholds{}.max_pct_sm1;
+  header_ = header;
+  header_.clear_channels();  // Kept in channel_names_ and the plan.
+  has_header_ = true;
+  return absl::OkStatus();
+}
+
+absl::Status ClipSession::OnFrames(const v1::FrameChunk& chunk) {
+  ++chunks_;
+  const int64_t channels = this->channels();
+  const int64_t values = chunk.samples_size();
+  if (values == 0) return absl::OkStatus();  // An empty chunk carries nothing.
+  if (values % channels != 0) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "frames (chunk %d): %d samples are not a whole number of %d-channel frames", chunks_,
+        values, channels));
+  }
+  const int64_t count = values / channels;
+  const int64_t declared = header_.frame_count();
+  if (declared > 0 && frames_ + count > declared) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "frames (chunk %d): brings the clip to %d frames, more than header.frame_count = %d",
+        chunks_, frames_ + count, declared));
+  }
+  if (frames_ + count > limits_.max_clip_samples / channels) {
+    return absl::ResourceExhaustedError(absl::StrFormat(
+        "frames (chunk %d): %d frames x %d channels exceed the server's limit of %d samples a "
+        "clip", chunks_, frames_ + count, channels, limits_.max_clip_samples));
+  }
+  const double* samples = chunk.samples().data();
+  for (int64_t i = 0; i < values; ++i) {
+    const double v = samples[i];
+    if (std::isnan(v)) continue;
+    if (std::isinf(v)) {
+      return absl::InvalidArgumentError(absl::StrFormat(
+          "frames (chunk %d): sample of frame %d, channel \"%s\" is %s: samples must be finite "
+          "(NaN marks a missing sample)", chunks_, frames_ + i / channels,
+          channel_names_[static_cast<size_t>(i % channels)], v > 0 ? "+Inf" : "-Inf"));
+    }
+    ++valid_[static_cast<size_t>(i % channels)];
+  }
+  std::vector<double> gathered;
+  for (auto& group : groups_) {
+    absl::Span<const double> mine = chunk.samples();
+    if (group->width() != channels) {  // Only this group's columns.
+      gathered.resize(static_cast<size_t>(count * group->width()));
+      for (int64_t f = 0; f < count; ++f) {
+        for (int64_t k = 0; k < group->width(); ++k) {
+          gathered[static_cast<size_t>(f * group->width() + k)] =
+              samples[f * channels + group->plan.channels[static_cast<size_t>(k)]];
+        }
+      }
+      mine = gathered;
+    }
+    if (group->accumulator.has_value()) {
+      if (absl::Status s = group->accumulator->AddFrames(mine); !s.ok()) return s;
+      for (size_t i = 0; i < mine.size(); ++i) {
+        group->metrics[i % group->metrics.size()].AddBefore(mine[i]);
+      }
+    } else {
+      group->input.insert(group->input.end(), mine.begin(), mine.end());
+    }
+  }
+  frames_ += count;
+  return absl::OkStatus();
+}
+
+absl::Status ClipSession::Smooth(Group& group) {
+  const ResolvedFilter& filter = group.plan.filter;
+  const std::string prefix = absl::StrCat(group.plan.field, ".");
+  if (filter.kind == FilterKind::kBSpline) {
+    // Errors core would report by column index are caught here, by channel name.
+    for (int64_t c : group.plan.channels) {
+      if (valid_[static_cast<size_t>(c)] < filter.bspline.control_points) {
+        return absl::InvalidArgumentError(absl::StrFormat(
+            "%sbspline.control_points = %d exceeds the %d valid samples of channel \"%s\"",
+            prefix, filter.bspline.control_points, valid_[static_cast<size_t>(c)],
+            channel_names_[static_cast<size_t>(c)]));
+      }
+    }
+    absl::StatusOr<BSplineFit> fit =
+        group.accumulator.has_value()
+            ? group.accumulator->Solve()
+            : FitBSpline(ClipView{group.input, frames_, group.width(), header_.frame_rate()},
+                         filter.bspline);
+    if (!fit.ok()) return Prefixed(prefix, fit.status());
+    group.fit.emplace(*std::move(fit));
+    return absl::OkStatus();
+  }
+  const ClipView view{group.input, frames_, group.width(), header_.frame_rate()};
+  absl::StatusOr<FrameMatrix> out;
+  switch (filter.kind) {
+    case FilterKind::kMovingAverage:
+      out = MovingAverage(view, filter.moving_average);
+      break;
+    case FilterKind::kKalman:
+      out = KalmanFilterClip(view, filter.kalman);
+      break;
+    default:
+      return absl::OkStatus();  // none: the output is the input.
+  }
+  if (!out.ok()) return Prefixed(prefix, out.status());
+  group.output = *std::move(out);
+  return absl::OkStatus();
+}
+
+absl::Status ClipSession::Finish(Sender send) {
+  if (!has_header_) {
+    return absl::InvalidArgumentError(
+        "header: missing; the first request must carry the clip header");
+  }
+  if (frames_ == 0) {
+    return absl::InvalidArgumentError("frames: the clip has no frames; at least one is needed");
+  }
+  if (header_.frame_count() > 0 && frames_ != header_.frame_count()) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "frames: %d frames were sent but header.frame_count = %d", frames_,
+        header_.frame_count()));
+  }
+  for (size_t c = 0; c < valid_.size(); ++c) {
+    if (valid_[c] == 0) {
+      return absl::InvalidArgumentError(absl::StrFormat(
+          "frames: channel \"%s\" has no valid sample (all %d are NaN)", channel_names_[c],
+          frames_));
+    }
+  }
+  for (auto& group : groups_) {
+    if (group->plan.filter.kind == FilterKind::kBSpline && !group->accumulator.has_value()) {
+      if (absl::Status s = ResolveControlPoints(group->plan.filter, frames_, header_.frame_rate(),
+                                                group->plan.field);
+          !s.ok()) {
+        return s;
+      }
+    }
+    if (absl::Status s = Smooth(*group); !s.ok()) return s;
+  }
+  if (absl::Status s = SendFrames(send); !s.ok()) return s;
+  v1::SmoothClipResponse last;
+  *last.mutable_summary() = Summary();
+  if (!send(last)) return absl::CancelledError("client went away before the summary");
+  return absl::OkStatus();
+}
+
+absl::Status ClipSession::SendFrames(Sender send) {
+  const int64_t channels = this->channels();
+  const int64_t arrays = 1 + derivatives_;
+  const int64_t chunk_frames =
+      header_.response_chunk_frames() > 0
+          ? header_.response_chunk_frames()
+          : std::max<int64_t>(1, (int64_t{1} << 20) / (8 * channels * arrays));
+  const double rate = header_.frame_rate();
+  v1::SmoothClipResponse response;
+  for (int64_t first = 0; first < frames_; first += chunk_frames) {
+    const int64_t count = std::min(chunk_frames, frames_ - first);
+    v1::ClipFrames* out = response.mutable_frames();
+    out->set_first_frame(first);
+    out->set_frame_count(count);
+    auto* samples = out->mutable_samples();
+    samples->Resize(static_cast<int>(count * channels), 0.0);
+    google::protobuf::RepeatedField<double>* derivative_out[2] = {out->mutable_velocity(),
+                                                                  out->mutable_acceleration()};
+    for (int d = 0; d < derivatives_; ++d) {
+      derivative_out[d]->Resize(static_cast<int>(count * channels), NAN);
+    }
+    for (auto& group : groups_) {
+      const int64_t width = group->width();
+      const std::vector<int64_t>& columns = group->plan.channels;
+      // This chunk's rows of the group's output: evaluated from the curve, or read.
+      FrameMatrix rows;
+      if (group->fit.has_value()) {
+        rows = group->fit->curve.EvaluateFrames(first, count, rate);
+        for (int d = 1; d <= group->plan.filter.derivatives; ++d) {
+          const FrameMatrix dr = group->fit->curve.EvaluateFrames(first, count, rate, d);
+          double* dst = derivative_out[d - 1]->mutable_data();
+          for (int64_t f = 0; f < count; ++f) {
+            for (int64_t k = 0; k < width; ++k) dst[f * channels + columns[k]] = dr(f, k);
+          }
+        }
+      }
+      double* dst = samples->mutable_data();
+      for (int64_t f = 0; f < count; ++f) {
+        for (int64_t k = 0; k < width; ++k) {
+          double after;
+          if (group->fit.has_value()) {
+            after = rows(f, k);
+          } else if (group->plan.filter.kind == FilterKind::kNone) {
+            after = group->input[static_cast<size_t>((first + f) * width + k)];
+          } else {
+            after = group->output(first + f, k);
+          }
+          dst[f * channels + columns[static_cast<size_t>(k)]] = after;
+          MetricsAccumulator& metrics = group->metrics[static_cast<size_t>(k)];
+          if (group->accumulator.has_value()) {
+            metrics.AddAfter(after);
+          } else {
+            metrics.Add(group->input[static_cast<size_t>((first + f) * width + k)], after);
+          }
+        }
+      }
+    }
+    if (!send(response)) return absl::CancelledError("client went away while frames were sent");
+  }
+  return absl::OkStatus();
+}
+
+v1::ClipSummary ClipSession::Summary() const {
+  v1::ClipSummary summary;
+  summary.set_frames(frames_);
+  summary.set_channels(channels());
+  for (int64_t c = 0; c < channels(); ++c) summary.add_results();
+  int64_t flagged = 0;
+  double max_pct = 0.0;
+  for (const auto& group : groups_) {
+    for (size_t k = 0; k < group->plan.channels.size(); ++k) {
+      const int64_t c = group->plan.channels[k];
+      MetricsAccumulator metrics = group->metrics[k];
+      if (group->accumulator.has_value()) metrics.SetResidualRms(group->fit->residual_rms[k]);
+      const ChannelMetrics m = metrics.Finish(thresholds_);
+      v1::ChannelResult* result = summary.mutable_results(static_cast<int>(c));
+      result->set_name(channel_names_[static_cast<size_t>(c)]);
+      result->set_filter(std::string(group->plan.filter.name()));
+      ToProto(m, *result->mutable_metrics());
+      if (group->fit.has_value()) {
+        result->set_control_points(group->plan.filter.bspline.control_points);
+        result->set_regularized(group->fit->regularized[k]);
+        for (const Gap& gap : group->fit->gaps[k]) {
+          v1::Gap* g = result->add_gaps();
+          g->set_first_frame(gap.first);
+          g->set_frame_count(gap.count);
+        }
+      }
+      if (m.needs_review) ++flagged;
+      max_pct = std::max(max_pct, m.pct_sm1);
+    }
+  }
+  summary.set_channels_needing_review(flagged);
+  summary.set_max_pct_sm1(max_pct);
+  return summary;
+}
+
+}  // namespace smoothd::server

@@ -1,0 +1,68 @@
+// One SmoothClip call: header, frames in chunks, then the smoothed frames and the summary.
+// Transport-free (the service feeds it requests and gives it a sender), so the whole
+// lifecycle is testable without a network.
+#ifndef SMOOTHD_SERVER_CLIP_SESSION_H_
+#define SMOOTHD_SERVER_CLIP_SESSION_H_
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/functional/function_ref.h"
+#include "absl/status/status.h"
+#include "core/bspline_fit.h"
+#include "core/metrics.h"
+#include "server/channel_plan.h"
+#include "server/limits.h"
+#include "smoothd/v1/smoothd.pb.h"
+
+namespace smoothd::server {
+
+class ClipSession {
+ public:
+  explicit ClipSession(const ServerLimits& limits);
+  ~ClipSession();
+  ClipSession(const ClipSession&) = delete;
+  ClipSession& operator=(const ClipSession&) = delete;
+
+  // Takes one request: the header first, then frame chunks.
+  absl::Status OnRequest(const v1::SmoothClipRequest& request);
+
+  // After the client's last request: smooths, then sends the frames in chunks and the summary.
+  // `send` returns false when the client is gone, which ends the work (CANCELLED).
+  using Sender = absl::FunctionRef<bool(const v1::SmoothClipResponse&)>;
+  absl::Status Finish(Sender send);
+
+  // For the RPC log.
+  int64_t frames() const { return frames_; }
+  int64_t channels() const { return static_cast<int64_t>(channel_names_.size()); }
+  std::string filters() const;
+
+ private:
+  struct Group;
+
+  absl::Status OnHeader(const v1::ClipHeader& header);
+  absl::Status OnFrames(const v1::FrameChunk& chunk);
+  absl::Status Smooth(Group& group);
+  absl::Status SendFrames(Sender send);
+  v1::ClipSummary Summary() const;
+
+  ServerLimits limits_;
+  bool has_header_ = false;
+  v1::ClipHeader header_;  // Without the channels' and filters' bulk once planned.
+  std::vector<std::string> channel_names_;
+  std::vector<std::unique_ptr<Group>> groups_;
+  std::vector<int64_t> group_of_;       // Per channel.
+  std::vector<int64_t> column_in_group_;  // Per channel.
+  std::vector<int64_t> valid_;            // Valid samples per channel.
+  int64_t frames_ = 0;
+  int64_t chunks_ = 0;
+  int derivatives_ = 0;  // The most any group asked for.
+  ReviewThresholds thresholds_;
+};
+
+}  // namespace smoothd::server
+
+#endif  // SMOOTHD_SERVER_CLIP_SESSION_H_

@@ -1,0 +1,21 @@
+// The limits one smoothd process enforces; set by flags (server/main.cc), reported by
+// GetCapabilities.
+#ifndef SMOOTHD_SERVER_LIMITS_H_
+#define SMOOTHD_SERVER_LIMITS_H_
+
+#include <cstdint>
+
+namespace smoothd::server {
+
+struct ServerLimits {
+  // frames x channels of one SmoothClip: 100 M samples is 800 MB of doubles, 2.2 hours of a
+  // 132-channel clip at 120 Hz.
+  int64_t max_clip_samples = 100'000'000;
+  int64_t max_channels = 4096;
+  int64_t max_message_bytes = 16 << 20;  // Of one request (gRPC's receive limit).
+  int64_t max_concurrent_streams = 128;  // SmoothClip + StreamFilter calls at once.
+};
+
+}  // namespace smoothd::server
+
+#endif  // SMOOTHD_SERVER_LIMITS_H_

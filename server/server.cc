@@ -1,0 +1,69 @@
+#include "server/server.h"
+
+#include <algorithm>
+#include <chrono>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "grpcpp/ext/proto_server_reflection_plugin.h"
+#include "grpcpp/health_check_service_interface.h"
+#include "grpcpp/resource_quota.h"
+
+namespace smoothd::server {
+
+namespace {
+constexpr char kServiceName[] = "smoothd.v1.Smoothd";
+}
+
+absl::StatusOr<std::unique_ptr<SmoothdServer>> SmoothdServer::Start(const ServerOptions& options) {
+  const size_t colon = options.listen.rfind(':');
+  if (colon == std::string::npos) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("--listen = \"%s\": expected host:port", options.listen));
+  }
+  std::unique_ptr<SmoothdServer> s(new SmoothdServer);
+  s->host_ = options.listen.substr(0, colon);
+  s->service_ = std::make_unique<SmoothdService>(options.limits, options.log_rpcs);
+
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  builder.AddListeningPort(options.listen, grpc::InsecureServerCredentials(), &s->port_);
+  builder.RegisterService(s->service_.get());
+  const int max_bytes = static_cast<int>(std::min<int64_t>(options.limits.max_message_bytes, INT32_MAX));
+  builder.SetMaxReceiveMessageSize(max_bytes);
+  builder.SetMaxSendMessageSize(max_bytes);
+  // Each open stream holds a thread of the synchronous server: leave room for every allowed
+  // stream plus the unary calls and the pollers.
+  const int threads = options.threads > 0
+                          ? options.threads
+                          : static_cast<int>(options.limits.max_concurrent_streams) + 16;
+  grpc::ResourceQuota quota("smoothd");
+  quota.SetMaxThreads(threads);
+  builder.SetResourceQuota(quota);
+  s->server_ = builder.BuildAndStart();
+  if (s->server_ == nullptr || s->port_ == 0) {
+    return absl::UnavailableError(
+        absl::StrFormat("--listen = \"%s\": could not listen there (in use, or not a local "
+                        "address?)", options.listen));
+  }
+  grpc::HealthCheckServiceInterface* health = s->server_->GetHealthCheckService();
+  health->SetServingStatus(true);
+  health->SetServingStatus(kServiceName, true);
+  return s;
+}
+
+std::string SmoothdServer::address() const { return absl::StrCat(host_, ":", port_); }
+
+void SmoothdServer::Shutdown(absl::Duration drain_timeout) {
+  grpc::HealthCheckServiceInterface* health = server_->GetHealthCheckService();
+  health->SetServingStatus(false);
+  health->SetServingStatus(kServiceName, false);
+  service_->BeginDrain();
+  const auto deadline = std::chrono::system_clock::now() +
+                        std::chrono::microseconds(absl::ToInt64Microseconds(drain_timeout));
+  server_->Shutdown(deadline);
+  server_->Wait();
+}
+
+}  // namespace smoothd::server

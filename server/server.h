@@ -1,0 +1,48 @@
+// A running smoothd: the service, health and reflection on one listening port. Used by the
+// binary (main.cc) and by the in-process tests.
+#ifndef SMOOTHD_SERVER_SERVER_H_
+#define SMOOTHD_SERVER_SERVER_H_
+
+#include <memory>
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "absl/time/time.h"
+#include "grpcpp/grpcpp.h"
+#include "server/limits.h"
+#include "server/service.h"
+
+namespace smoothd::server {
+
+struct ServerOptions {
+  std::string listen = "127.0.0.1:50051";  // Port 0 picks a free one.
+  int threads = 0;  // Most threads serving calls (each open stream holds one); 0 = default.
+  ServerLimits limits;
+  bool log_rpcs = true;
+};
+
+class SmoothdServer {
+ public:
+  static absl::StatusOr<std::unique_ptr<SmoothdServer>> Start(const ServerOptions& options);
+
+  int port() const { return port_; }
+  std::string address() const;  // host:port as listened on.
+
+  // Graceful stop: health NOT_SERVING, new calls refused, calls under way given until
+  // `drain_timeout` to finish (then cancelled). Returns once every call has ended.
+  void Shutdown(absl::Duration drain_timeout);
+
+  SmoothdService& service() { return *service_; }
+
+ private:
+  SmoothdServer() = default;
+
+  std::unique_ptr<SmoothdService> service_;
+  std::unique_ptr<grpc::Server> server_;
+  std::string host_;
+  int port_ = 0;
+};
+
+}  // namespace smoothd::server
+
+#endif  // SMOOTHD_SERVER_SERVER_H_

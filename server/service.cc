@@ -1,0 +1,117 @@
+#include "server/service.h"
+
+#include "absl/strings/str_format.h"
+#include "absl/time/clock.h"
+#include "server/capabilities.h"
+#include "server/clip_session.h"
+#include "server/rpc_log.h"
+#include "server/status.h"
+#include "server/stream_session.h"
+
+namespace smoothd::server {
+
+class SmoothdService::StreamSlot {
+ public:
+  explicit StreamSlot(SmoothdService& service) : service_(service) {
+    if (service_.draining_.load()) {
+      status_ = grpc::Status(grpc::StatusCode::UNAVAILABLE,
+                             "server is shutting down; retry on another replica");
+      return;
+    }
+    if (service_.active_.fetch_add(1) >= service_.limits_.max_concurrent_streams) {
+      service_.active_.fetch_sub(1);
+      status_ = grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
+                             absl::StrFormat("server busy: max_concurrent_streams = %d calls "
+                                             "are under way; retry later",
+                                             service_.limits_.max_concurrent_streams));
+      return;
+    }
+    held_ = true;
+  }
+  ~StreamSlot() {
+    if (held_) service_.active_.fetch_sub(1);
+  }
+  bool held() const { return held_; }
+  const grpc::Status& status() const { return status_; }
+
+ private:
+  SmoothdService& service_;
+  bool held_ = false;
+  grpc::Status status_;
+};
+
+grpc::Status SmoothdService::SmoothClip(
+    grpc::ServerContext* context,
+    grpc::ServerReaderWriter<v1::SmoothClipResponse, v1::SmoothClipRequest>* stream) {
+  const absl::Time start = absl::Now();
+  ClipSession session(limits_);
+  auto finish = [&](grpc::Status status) {
+    if (log_rpcs_) {
+      LogRpc({"SmoothClip", context->peer(), session.frames(), session.channels(),
+              session.filters(), absl::Now() - start, status});
+    }
+    return status;
+  };
+  StreamSlot slot(*this);
+  if (!slot.held()) return finish(slot.status());
+
+  // Header, then chunks, until the client half-closes.
+  v1::SmoothClipRequest request;
+  while (stream->Read(&request)) {
+    if (absl::Status s = session.OnRequest(request); !s.ok()) return finish(ToGrpcStatus(s));
+  }
+  if (context->IsCancelled()) return finish(grpc::Status::CANCELLED);
+  // Then the smoothed frames and the summary.
+  absl::Status s = session.Finish([&](const v1::SmoothClipResponse& response) {
+    return !context->IsCancelled() && stream->Write(response);
+  });
+  return finish(ToGrpcStatus(s));
+}
+
+grpc::Status SmoothdService::StreamFilter(
+    grpc::ServerContext* context,
+    grpc::ServerReaderWriter<v1::StreamFilterResponse, v1::StreamFilterRequest>* stream) {
+  const absl::Time start = absl::Now();
+  StreamSession session(limits_);
+  auto finish = [&](grpc::Status status) {
+    if (log_rpcs_) {
+      LogRpc({"StreamFilter", context->peer(), session.frames(), session.channels(),
+              session.filters(), absl::Now() - start, status});
+    }
+    return status;
+  };
+  StreamSlot slot(*this);
+  if (!slot.held()) return finish(slot.status());
+
+  v1::StreamFilterRequest request;
+  v1::StreamFilterResponse response;
+  while (stream->Read(&request)) {
+    bool answered = false;
+    if (absl::Status s = session.OnRequest(request, response, answered); !s.ok()) {
+      return finish(ToGrpcStatus(s));
+    }
+    if (answered && !stream->Write(response)) {
+      return finish(grpc::Status(grpc::StatusCode::CANCELLED, "client went away"));
+    }
+  }
+  if (context->IsCancelled()) return finish(grpc::Status::CANCELLED);
+  absl::StatusOr<v1::StreamSummary> summary = session.Finish();
+  if (!summary.ok()) return finish(ToGrpcStatus(summary.status()));
+  v1::StreamFilterResponse last;
+  *last.mutable_summary() = *std::move(summary);
+  stream->Write(last);
+  return finish(grpc::Status::OK);
+}
+
+grpc::Status SmoothdService::GetCapabilities(grpc::ServerContext* context,
+                                             const v1::GetCapabilitiesRequest* /*request*/,
+                                             v1::Capabilities* response) {
+  const absl::Time start = absl::Now();
+  *response = MakeCapabilities(limits_);
+  if (log_rpcs_) {
+    LogRpc({"GetCapabilities", context->peer(), 0, 0, "", absl::Now() - start, grpc::Status::OK});
+  }
+  return grpc::Status::OK;
+}
+
+}  // namespace smoothd::server

@@ -1,0 +1,46 @@
+// The smoothd.v1.Smoothd service: one thin handler per RPC over ClipSession and
+// StreamSession, with the concurrency limit, draining, and the RPC log.
+#ifndef SMOOTHD_SERVER_SERVICE_H_
+#define SMOOTHD_SERVER_SERVICE_H_
+
+#include <atomic>
+#include <cstdint>
+
+#include "grpcpp/grpcpp.h"
+#include "server/limits.h"
+#include "smoothd/v1/smoothd.grpc.pb.h"
+
+namespace smoothd::server {
+
+class SmoothdService final : public v1::Smoothd::Service {
+ public:
+  explicit SmoothdService(const ServerLimits& limits, bool log_rpcs = true)
+      : limits_(limits), log_rpcs_(log_rpcs) {}
+
+  grpc::Status SmoothClip(
+      grpc::ServerContext* context,
+      grpc::ServerReaderWriter<v1::SmoothClipResponse, v1::SmoothClipRequest>* stream) override;
+  grpc::Status StreamFilter(
+      grpc::ServerContext* context,
+      grpc::ServerReaderWriter<v1::StreamFilterResponse, v1::StreamFilterRequest>* stream)
+      override;
+  grpc::Status GetCapabilities(grpc::ServerContext* context,
+                               const v1::GetCapabilitiesRequest* request,
+                               v1::Capabilities* response) override;
+
+  // From now on new calls get UNAVAILABLE; the ones under way go on.
+  void BeginDrain() { draining_.store(true); }
+  int64_t active_streams() const { return active_.load(); }
+
+ private:
+  class StreamSlot;  // Holds one of max_concurrent_streams while a call runs.
+
+  const ServerLimits limits_;
+  const bool log_rpcs_;
+  std::atomic<bool> draining_{false};
+  std::atomic<int64_t> active_{0};
+};
+
+}  // namespace smoothd::server
+
+#endif  // SMOOTHD_SERVER_SERVICE_H_

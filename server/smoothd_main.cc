@@ -1,0 +1,90 @@
+// smoothd: the motion-capture smoothing service.
+#include <csignal>
+#include <cstdio>
+#include <string>
+
+#include "absl/flags/flag.h"
+#include "absl/flags/parse.h"
+#include "absl/flags/usage.h"
+#include "absl/strings/str_format.h"
+#include "absl/time/time.h"
+#include "server/rpc_log.h"
+#include "server/server.h"
+
+ABSL_FLAG(std::string, listen, "127.0.0.1:50051",
+          "host:port to listen on. The default is loopback only; use 0.0.0.0:50051 (or [::]:50051) "
+          "to serve other machines, e.g. in a container. Port 0 picks a free port (logged).");
+ABSL_FLAG(int, threads, 0,
+          "Most threads serving calls; each open SmoothClip or StreamFilter holds one. "
+          "0 = max_concurrent_streams + 16.");
+ABSL_FLAG(int64_t, max_clip_samples, smoothd::server::ServerLimits{}.max_clip_samples,
+          "Most frames x channels in one SmoothClip (RESOURCE_EXHAUSTED above).");
+ABSL_FLAG(int64_t, max_channels, smoothd::server::ServerLimits{}.max_channels,
+          "Most channels in one clip or stream (RESOURCE_EXHAUSTED above).");
+ABSL_FLAG(int64_t, max_message_bytes, smoothd::server::ServerLimits{}.max_message_bytes,
+          "Largest request message in bytes; also the largest response.");
+ABSL_FLAG(int64_t, max_concurrent_streams, smoothd::server::ServerLimits{}.max_concurrent_streams,
+          "Most SmoothClip and StreamFilter calls at once (RESOURCE_EXHAUSTED above).");
+ABSL_FLAG(absl::Duration, drain_timeout, absl::Seconds(30),
+          "On SIGTERM or SIGINT: how long calls under way may take to finish before they are "
+          "cancelled. Health turns NOT_SERVING and new calls are refused at once.");
+ABSL_FLAG(bool, log_rpcs, true, "One JSON line per RPC on stderr.");
+
+int main(int argc, char** argv) {
+  absl::SetProgramUsageMessage(
+      "smooths motion-capture signals over gRPC (smoothd.v1.Smoothd, health, "
+      "reflection).\nUsage: smoothd [--listen=127.0.0.1:50051] [flags]");
+  absl::ParseCommandLine(argc, argv);
+
+  // Block the stop signals before any thread starts, then wait for them on this thread.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+
+  smoothd::server::ServerOptions options;
+  options.listen = absl::GetFlag(FLAGS_listen);
+  options.threads = absl::GetFlag(FLAGS_threads);
+  options.limits.max_clip_samples = absl::GetFlag(FLAGS_max_clip_samples);
+  options.limits.max_channels = absl::GetFlag(FLAGS_max_channels);
+  options.limits.max_message_bytes = absl::GetFlag(FLAGS_max_message_bytes);
+  options.limits.max_concurrent_streams = absl::GetFlag(FLAGS_max_concurrent_streams);
+  options.log_rpcs = absl::GetFlag(FLAGS_log_rpcs);
+  const absl::Duration drain = absl::GetFlag(FLAGS_drain_timeout);
+  for (auto [name, value] : {std::pair{"max_clip_samples", options.limits.max_clip_samples},
+                             std::pair{"max_channels", options.limits.max_channels},
+                             std::pair{"max_message_bytes", options.limits.max_message_bytes},
+                             std::pair{"max_concurrent_streams",
+                                       options.limits.max_concurrent_streams}}) {
+    if (value <= 0) {
+      std::fprintf(stderr, "smoothd: --%s = %lld: must be > 0\n", name,
+                   static_cast<long long>(value));
+      return 2;
+    }
+  }
+  if (options.threads < 0 || drain < absl::ZeroDuration()) {
+    std::fprintf(stderr, "smoothd: --threads and --drain_timeout must be >= 0\n");
+    return 2;
+  }
+
+  auto server = smoothd::server::SmoothdServer::Start(options);
+  if (!server.ok()) {
+    std::fprintf(stderr, "smoothd: %s\n", std::string(server.status().message()).c_str());
+    return 1;
+  }
+  smoothd::server::LogEvent(
+      "listening", absl::StrFormat("\"address\":%s,\"port\":%d",
+                                   smoothd::server::JsonString((*server)->address()),
+                                   (*server)->port()));
+  int signal = 0;
+  sigwait(&stop_signals, &signal);
+  smoothd::server::LogEvent(
+      "draining", absl::StrFormat("\"signal\":%s,\"active_streams\":%d,\"drain_timeout_s\":%.3f",
+                                  smoothd::server::JsonString(signal == SIGTERM ? "SIGTERM" : "SIGINT"),
+                                  (*server)->service().active_streams(),
+                                  absl::ToDoubleSeconds(drain)));
+  (*server)->Shutdown(drain);
+  smoothd::server::LogEvent("stopped");
+  return 0;
+}

@@ -1,0 +1,61 @@
+// One StreamFilter call: the configuration, then frames answered one request at a time.
+// Transport-free, like ClipSession.
+#ifndef SMOOTHD_SERVER_STREAM_SESSION_H_
+#define SMOOTHD_SERVER_STREAM_SESSION_H_
+
+#include <cstdint>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/kalman.h"
+#include "core/metrics.h"
+#include "core/moving_average.h"
+#include "server/channel_plan.h"
+#include "server/limits.h"
+#include "smoothd/v1/smoothd.pb.h"
+
+namespace smoothd::server {
+
+class StreamSession {
+ public:
+  explicit StreamSession(const ServerLimits& limits) : limits_(limits) {}
+
+  // The configuration first; then each frames request gives its response in `response`
+  // (filled in place, so a long stream reuses one message). Returns false in `answered` for
+  // the configuration, which has no response.
+  absl::Status OnRequest(const v1::StreamFilterRequest& request,
+                         v1::StreamFilterResponse& response, bool& answered);
+
+  // After the client's last request (requires the configuration).
+  absl::StatusOr<v1::StreamSummary> Finish() const;
+
+  int64_t frames() const { return frames_; }
+  int64_t channels() const { return static_cast<int64_t>(names_.size()); }
+  std::string filters() const { return filters_; }
+
+ private:
+  struct PassThrough {
+    double Filter(double x) const { return x; }
+  };
+  using ChannelFilter = std::variant<PassThrough, ScalarKalman, TrailingMovingAverage>;
+
+  absl::Status OnConfig(const v1::StreamConfig& config);
+  absl::Status OnFrames(const v1::StreamFrames& frames, v1::StreamFrames& out);
+
+  ServerLimits limits_;
+  bool configured_ = false;
+  std::vector<std::string> names_;
+  std::vector<std::string> filter_names_;  // Per channel.
+  std::vector<ChannelFilter> filters_per_channel_;
+  std::vector<MetricsAccumulator> metrics_;
+  ReviewThresholds thresholds_;
+  std::string filters_;
+  int64_t frames_ = 0;
+  int64_t requests_ = 0;
+};
+
+}  // namespace smoothd::server
+
+#endif  // SMOOTHD_SERVER_STREAM_SESSION_H_

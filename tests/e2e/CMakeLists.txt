@@ -1,0 +1,1 @@
+# Out-of-process tests: the real binaries, and clients in other languages.

@@ -82,7 +82,7 @@ v1::Capabilities MakeCapabilities(const ServerLimits& limits) {
       true, false);
   Add(bspline, {"degree", "int", Num(bs.degree), 1, kMaxBSplineDegree, false, {},
                 "Polynomial degree p."});
-  Add(bspline, {"control_points", "int", "required", 0, std::nullopt, false, {},
+  Add(bspline, {"control_points", "int", "required", std::nullopt, std::nullopt, false, {},
                 "Control points m: degree + 1 <= m <= the valid samples of every channel."});
   Add(bspline, {"control_points_per_second", "double", "(or this)", 0, std::nullopt, true, {},
                 "Control points per second of clip, rounded."});

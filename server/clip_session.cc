@@ -33,7 +33,10 @@ ClipSession::~ClipSession() = default;
 
 std::string ClipSession::filters() const {
   std::vector<std::string> names;
-  for (const auto& group : groups_) names.emplace_back(group->plan.filter.name());
+  for (const auto& group : groups_) {
+    const std::string name(group->plan.filter.name());
+    if (std::find(names.begin(), names.end(), name) == names.end()) names.push_back(name);
+  }
   return absl::StrJoin(names, "+");
 }
 

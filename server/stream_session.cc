@@ -1,5 +1,6 @@
 #include "server/stream_session.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "absl/strings/str_format.h"
@@ -54,7 +55,10 @@ absl::Status StreamSession::OnConfig(const v1::StreamConfig& config) {
   filter_names_.resize(channels);
   std::vector<std::string> group_names;
   for (const ChannelGroup& group : plan->groups) {
-    group_names.emplace_back(group.filter.name());
+    const std::string name(group.filter.name());
+    if (std::find(group_names.begin(), group_names.end(), name) == group_names.end()) {
+      group_names.push_back(name);
+    }
     for (int64_t c : group.channels) {
       ChannelFilter& slot = filters_per_channel_[static_cast<size_t>(c)];
       filter_names_[static_cast<size_t>(c)] = std::string(group.filter.name());

@@ -42,12 +42,14 @@ smoothd_install_deps() {
 }
 
 # Configures and builds into $SMOOTHD_BUILD (Release, with tests); output only on failure.
+# Arguments name the targets to build (default: all).
 smoothd_build() {
-  local log="$SMOOTHD_BUILD/build.log"
+  local log="$SMOOTHD_BUILD/build.log" targets=()
+  [ $# -gt 0 ] && targets=(--target "$@")
   mkdir -p "$SMOOTHD_BUILD"
   if ! { cmake -S "$SMOOTHD_ROOT" -B "$SMOOTHD_BUILD" -DCMAKE_BUILD_TYPE=Release \
-           -DSMOOTHD_BUILD_TESTS=ON "$@" &&
-         cmake --build "$SMOOTHD_BUILD" -j "$(nproc)"; } >"$log" 2>&1; then
+           -DSMOOTHD_BUILD_TESTS=ON &&
+         cmake --build "$SMOOTHD_BUILD" -j "$(nproc)" "${targets[@]}"; } >"$log" 2>&1; then
     grep -E "error|Error|warning" "$log" | head -50 >&2 || true
     smoothd_log "build failed; full log: $log"
     return 1

@@ -1,0 +1,46 @@
+// The channel to smoothd, and one SmoothClip call over a whole in-memory clip.
+#ifndef SMOOTHD_CLIENT_CONNECTION_H_
+#define SMOOTHD_CLIENT_CONNECTION_H_
+
+#include <chrono>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "absl/time/time.h"
+#include "absl/types/span.h"
+#include "grpcpp/grpcpp.h"
+#include "smoothd/v1/smoothd.grpc.pb.h"
+
+namespace smoothd::client {
+
+constexpr char kDefaultServer[] = "127.0.0.1:50051";
+
+// --server, else $SMOOTHD_SERVER, else 127.0.0.1:50051.
+std::string ServerAddress(const std::string& flag_value);
+
+std::shared_ptr<grpc::Channel> Connect(const std::string& address);
+
+// A context whose deadline is `timeout` from now (none when timeout is zero or infinite).
+std::unique_ptr<grpc::ClientContext> MakeContext(absl::Duration timeout);
+
+// A grpc::Status as an absl::Status, with the server's message.
+absl::Status FromGrpc(const grpc::Status& status, const std::string& what);
+
+struct ClipResult {
+  std::vector<double> samples;       // frames x channels, frame-major.
+  std::vector<double> velocity;      // Empty unless asked for.
+  std::vector<double> acceleration;  // Empty unless asked for.
+  v1::ClipSummary summary;
+};
+
+// Sends the header and the frames (frame-major, whole frames) in chunks of `chunk_frames`,
+// and assembles the response. The header's channels define the frame width.
+absl::StatusOr<ClipResult> SmoothClip(v1::Smoothd::Stub& stub, const v1::ClipHeader& header,
+                                      absl::Span<const double> samples, absl::Duration timeout,
+                                      long long chunk_frames = 4096);
+
+}  // namespace smoothd::client
+
+#endif  // SMOOTHD_CLIENT_CONNECTION_H_

@@ -1,0 +1,139 @@
+// smoothctl health and smoothctl capabilities.
+#include <cstdio>
+#include <string>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "absl/time/time.h"
+#include "client/commands.h"
+#include "client/connection.h"
+#include "client/exit_codes.h"
+#include "client/table.h"
+#include "google/protobuf/util/json_util.h"
+#include "grpc/health/v1/health.grpc.pb.h"
+
+namespace smoothd::client {
+namespace {
+
+// Parses the words; on --help or a usage error prints the help and sets `exit_code`.
+bool ParseOrHelp(const Words& words, std::vector<FlagSpec> specs, const char* usage,
+                 Args& out, absl::Duration& timeout, int& exit_code) {
+  specs.push_back({"help", "", "Show this help.", ""});
+  absl::StatusOr<Args> args = Args::Parse(words, specs);
+  const bool help = args.ok() && args->Has("help");
+  if (!args.ok() || help || !args->positionals().empty()) {
+    std::fprintf(help ? stdout : stderr, "%s\n%s", usage, Args::Help(specs).c_str());
+    if (!args.ok()) std::fprintf(stderr, "\nsmoothctl: %s\n", std::string(args.status().message()).c_str());
+    else if (!help) std::fprintf(stderr, "\nsmoothctl: unexpected argument \"%s\"\n", args->positionals()[0].c_str());
+    exit_code = help ? kExitOk : kExitUsage;
+    return false;
+  }
+  if (!absl::ParseDuration(args->Get("timeout"), &timeout)) {
+    std::fprintf(stderr, "smoothctl: --timeout = \"%s\": not a duration (e.g. 30s)\n",
+                 args->Get("timeout").c_str());
+    exit_code = kExitUsage;
+    return false;
+  }
+  out = *std::move(args);
+  return true;
+}
+
+}  // namespace
+
+std::vector<FlagSpec> ConnectionFlags() {
+  return {{"server", "HOST:PORT", "The smoothd server ($SMOOTHD_SERVER if set).", kDefaultServer},
+          {"timeout", "DURATION", "Deadline of each call (e.g. 30s, 5m).", "60s"}};
+}
+
+int RunHealth(const Words& words) {
+  std::vector<FlagSpec> specs = ConnectionFlags();
+  specs.push_back({"service", "NAME", "The service to ask about (\"\" = the whole server).", ""});
+  Args args;
+  absl::Duration timeout;
+  int code = 0;
+  if (!ParseOrHelp(words, specs,
+                   "Usage: smoothctl health [flags]\n\nAsks the server's grpc.health.v1 service. "
+                   "Prints SERVING and exits 0 when it serves; exits 3 otherwise.\n",
+                   args, timeout, code)) {
+    return code;
+  }
+  const std::string address = ServerAddress(args.Get("server"));
+  auto stub = grpc::health::v1::Health::NewStub(Connect(address));
+  grpc::health::v1::HealthCheckRequest request;
+  request.set_service(args.Get("service"));
+  grpc::health::v1::HealthCheckResponse response;
+  auto context = MakeContext(timeout);
+  const grpc::Status status = stub->Check(context.get(), request, &response);
+  if (!status.ok()) {
+    std::fprintf(stderr, "smoothctl health: %s: %s\n", address.c_str(),
+                 status.error_message().c_str());
+    std::printf("UNREACHABLE\n");
+    return kExitServer;
+  }
+  const std::string name = grpc::health::v1::HealthCheckResponse::ServingStatus_Name(response.status());
+  std::printf("%s\n", name.c_str());
+  return response.status() == grpc::health::v1::HealthCheckResponse::SERVING ? kExitOk : kExitServer;
+}
+
+int RunCapabilities(const Words& words) {
+  std::vector<FlagSpec> specs = ConnectionFlags();
+  specs.push_back({"json", "", "Print the Capabilities message as JSON.", ""});
+  Args args;
+  absl::Duration timeout;
+  int code = 0;
+  if (!ParseOrHelp(words, specs,
+                   "Usage: smoothctl capabilities [flags]\n\nThe server's filters, their "
+                   "parameters (ranges, defaults), its limits and version.\n",
+                   args, timeout, code)) {
+    return code;
+  }
+  const std::string address = ServerAddress(args.Get("server"));
+  auto stub = v1::Smoothd::NewStub(Connect(address));
+  v1::Capabilities caps;
+  auto context = MakeContext(timeout);
+  const grpc::Status status = stub->GetCapabilities(context.get(), {}, &caps);
+  if (!status.ok()) {
+    std::fprintf(stderr, "smoothctl capabilities: %s: %s\n", address.c_str(),
+                 status.error_message().c_str());
+    return kExitServer;
+  }
+  if (args.Has("json")) {
+    std::string json;
+    google::protobuf::util::JsonPrintOptions options;
+    options.add_whitespace = true;
+    options.preserve_proto_field_names = true;
+    (void)google::protobuf::util::MessageToJsonString(caps, &json, options);
+    std::printf("%s", json.c_str());
+    return kExitOk;
+  }
+  std::printf("smoothd %s at %s\n", caps.version().c_str(), address.c_str());
+  for (const v1::FilterInfo& f : caps.filters()) {
+    std::printf("\n%s (%s%s%s): %s\n", f.name().c_str(), f.offline() ? "SmoothClip" : "",
+                f.offline() && f.streaming() ? ", " : "", f.streaming() ? "StreamFilter" : "",
+                f.description().c_str());
+    if (f.parameters().empty()) continue;
+    TextTable table({"  parameter", "type", "range", "default"});
+    for (const v1::ParameterInfo& p : f.parameters()) {
+      std::string range;
+      if (p.has_min() || p.has_max()) {
+        range = absl::StrCat(p.has_min() ? absl::StrCat(p.min_exclusive() ? "> " : ">= ", p.min()) : "",
+                             p.has_min() && p.has_max() ? ", " : "",
+                             p.has_max() ? absl::StrCat("<= ", p.max()) : "");
+      } else if (!p.choices().empty()) {
+        range = absl::StrJoin(p.choices(), " | ");
+      }
+      table.AddRow({absl::StrCat("  ", p.name()), p.type(), range, p.default_value()});
+    }
+    std::printf("%s", table.Render().c_str());
+  }
+  const v1::Limits& l = caps.limits();
+  std::printf("\nlimits: max_clip_samples %lld, max_channels %lld, max_message_bytes %lld, "
+              "max_concurrent_streams %lld\n",
+              static_cast<long long>(l.max_clip_samples()), static_cast<long long>(l.max_channels()),
+              static_cast<long long>(l.max_message_bytes()),
+              static_cast<long long>(l.max_concurrent_streams()));
+  return kExitOk;
+}
+
+}  // namespace smoothd::client

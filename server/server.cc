@@ -5,6 +5,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/time/clock.h"
 #include "grpcpp/ext/proto_server_reflection_plugin.h"
 #include "grpcpp/health_check_service_interface.h"
 #include "grpcpp/resource_quota.h"
@@ -56,13 +57,18 @@ absl::StatusOr<std::unique_ptr<SmoothdServer>> SmoothdServer::Start(const Server
 std::string SmoothdServer::address() const { return absl::StrCat(host_, ":", port_); }
 
 void SmoothdServer::Shutdown(absl::Duration drain_timeout) {
+  // NOT_SERVING first, while the port still answers, so that health checks see it.
   grpc::HealthCheckServiceInterface* health = server_->GetHealthCheckService();
   health->SetServingStatus(false);
   health->SetServingStatus(kServiceName, false);
   service_->BeginDrain();
-  const auto deadline = std::chrono::system_clock::now() +
-                        std::chrono::microseconds(absl::ToInt64Microseconds(drain_timeout));
-  server_->Shutdown(deadline);
+  // Our calls get until the deadline. Streams that never end by themselves (a health Watch)
+  // must not hold the process: once ours are done, the rest is cancelled at once.
+  const absl::Time deadline = absl::Now() + drain_timeout;
+  while (service_->active_streams() > 0 && absl::Now() < deadline) {
+    absl::SleepFor(absl::Milliseconds(5));
+  }
+  server_->Shutdown(std::chrono::system_clock::now());
   server_->Wait();
 }
 

@@ -28,8 +28,10 @@ class SmoothdServer {
   int port() const { return port_; }
   std::string address() const;  // host:port as listened on.
 
-  // Graceful stop: health NOT_SERVING, new calls refused, calls under way given until
-  // `drain_timeout` to finish (then cancelled). Returns once every call has ended.
+  // Graceful stop: health NOT_SERVING, new SmoothClip and StreamFilter calls refused
+  // (UNAVAILABLE), those under way given until `drain_timeout` to finish; then everything
+  // still open (theirs past the deadline, health watches) is cancelled and the port closed.
+  // Returns once every call has ended.
   void Shutdown(absl::Duration drain_timeout);
 
   SmoothdService& service() { return *service_; }

@@ -1,9 +1,12 @@
 // smoothd: the motion-capture smoothing service.
 #include <csignal>
 #include <cstdio>
+#include <cstring>
+#include <iostream>
 #include <string>
 
 #include "absl/flags/flag.h"
+#include "absl/flags/internal/usage.h"
 #include "absl/flags/parse.h"
 #include "absl/flags/usage.h"
 #include "absl/strings/str_format.h"
@@ -34,6 +37,15 @@ int main(int argc, char** argv) {
   absl::SetProgramUsageMessage(
       "smooths motion-capture signals over gRPC (smoothd.v1.Smoothd, health, "
       "reflection).\nUsage: smoothd [--listen=127.0.0.1:50051] [flags]");
+  // abseil exits 1 after --help; asking for help is not a failure.
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--help") == 0 || std::strcmp(argv[i], "-help") == 0) {
+      absl::flags_internal::FlagsHelp(std::cout, "smoothd_main.cc",
+                                      absl::flags_internal::HelpFormat::kHumanReadable,
+                                      absl::ProgramUsageMessage());
+      return 0;
+    }
+  }
   absl::ParseCommandLine(argc, argv);
 
   // Block the stop signals before any thread starts, then wait for them on this thread.

@@ -49,8 +49,14 @@ absl::StatusOr<Args> Args::Parse(const std::vector<std::string>& args,
       value = args[++i];
     }
     out.values_[name] = *value;
+    out.all_values_[name].push_back(*value);
   }
   return out;
+}
+
+std::vector<std::string> Args::GetAll(const std::string& name) const {
+  auto it = all_values_.find(name);
+  return it == all_values_.end() ? std::vector<std::string>{} : it->second;
 }
 
 std::string Args::Get(const std::string& name) const {

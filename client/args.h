@@ -26,6 +26,8 @@ class Args {
                                     const std::vector<FlagSpec>& specs);
 
   bool Has(const std::string& name) const { return values_.count(name) > 0; }
+  // Every value a repeated flag was given, in order.
+  std::vector<std::string> GetAll(const std::string& name) const;
   // The flag's value, or its default ("" when it has none).
   std::string Get(const std::string& name) const;
   absl::StatusOr<double> GetDouble(const std::string& name) const;
@@ -36,7 +38,8 @@ class Args {
   static std::string Help(const std::vector<FlagSpec>& specs);
 
  private:
-  std::map<std::string, std::string> values_;
+  std::map<std::string, std::string> values_;  // The last value of each flag.
+  std::map<std::string, std::vector<std::string>> all_values_;
   std::map<std::string, std::string> defaults_;
   std::vector<std::string> positionals_;
 };

@@ -13,6 +13,9 @@ namespace smoothd::client {
 using Words = std::vector<std::string>;
 
 int RunDemo(const Words& args);
+int RunSmooth(const Words& args);
+int RunStream(const Words& args);
+int RunStudy(const Words& args);
 int RunHealth(const Words& args);
 int RunCapabilities(const Words& args);
 

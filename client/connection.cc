@@ -38,7 +38,8 @@ absl::Status FromGrpc(const grpc::Status& status, const std::string& what) {
 
 absl::StatusOr<ClipResult> SmoothClip(v1::Smoothd::Stub& stub, const v1::ClipHeader& header,
                                       absl::Span<const double> samples, absl::Duration timeout,
-                                      long long chunk_frames) {
+                                      long long chunk_frames,
+                                      const std::function<void(int64_t)>& progress) {
   const size_t width = static_cast<size_t>(std::max(1, header.channels_size()));
   const size_t frames = samples.size() / width;
   auto context = MakeContext(timeout);
@@ -53,6 +54,7 @@ absl::StatusOr<ClipResult> SmoothClip(v1::Smoothd::Stub& stub, const v1::ClipHea
     request.mutable_frames()->mutable_samples()->Add(samples.begin() + first * width,
                                                      samples.begin() + (first + count) * width);
     writing = stream->Write(request);
+    if (progress) progress(static_cast<int64_t>(first + count));
   }
   stream->WritesDone();
   ClipResult result;
@@ -68,6 +70,7 @@ absl::StatusOr<ClipResult> SmoothClip(v1::Smoothd::Stub& stub, const v1::ClipHea
     result.velocity.insert(result.velocity.end(), chunk.velocity().begin(), chunk.velocity().end());
     result.acceleration.insert(result.acceleration.end(), chunk.acceleration().begin(),
                                chunk.acceleration().end());
+    if (progress) progress(static_cast<int64_t>(frames + result.samples.size() / width));
   }
   if (absl::Status s = FromGrpc(stream->Finish(), "SmoothClip"); !s.ok()) return s;
   if (result.samples.size() != samples.size()) {

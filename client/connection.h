@@ -3,6 +3,7 @@
 #define SMOOTHD_CLIENT_CONNECTION_H_
 
 #include <chrono>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -37,9 +38,11 @@ struct ClipResult {
 
 // Sends the header and the frames (frame-major, whole frames) in chunks of `chunk_frames`,
 // and assembles the response. The header's channels define the frame width.
+// `progress`, when given, is told the frames sent and then received, out of 2 x frames.
 absl::StatusOr<ClipResult> SmoothClip(v1::Smoothd::Stub& stub, const v1::ClipHeader& header,
                                       absl::Span<const double> samples, absl::Duration timeout,
-                                      long long chunk_frames = 4096);
+                                      long long chunk_frames = 4096,
+                                      const std::function<void(int64_t)>& progress = nullptr);
 
 }  // namespace smoothd::client
 

@@ -8,6 +8,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/time.h"
+#include "client/command_line.h"
 #include "client/commands.h"
 #include "client/connection.h"
 #include "client/exit_codes.h"
@@ -72,25 +73,18 @@ std::string F(double v) { return absl::StrFormat("%.2f", v); }
 }  // namespace
 
 int RunDemo(const Words& words) {
-  std::vector<FlagSpec> specs = ConnectionFlags();
-  specs.push_back({"help", "", "Show this help.", ""});
-  absl::StatusOr<Args> args = Args::Parse(words, specs);
-  if (!args.ok() || args->Has("help") || !args->positionals().empty()) {
-    std::fprintf(args.ok() && args->Has("help") ? stdout : stderr,
-                 "Usage: smoothctl demo [flags]\n\n"
-                 "The paper's noisy-sine case (Section 3.1: 1000 samples of a 1 Hz sine over two\n"
-                 "periods, uniform noise in [-0.1, 0.1], fixed seed) smoothed by the server with\n"
-                 "every method of Tables 1-3, printed as those tables.\n\n%s",
-                 Args::Help(specs).c_str());
-    if (!args.ok()) std::fprintf(stderr, "\nsmoothctl demo: %s\n", std::string(args.status().message()).c_str());
-    return args.ok() && args->Has("help") ? kExitOk : kExitUsage;
+  ParsedCommand cmd;
+  int code = 0;
+  if (!ParseCommand(words, ConnectionFlags(),
+                    "Usage: smoothctl demo [flags]\n\n"
+                    "The paper's noisy-sine case (Section 3.1: 1000 samples of a 1 Hz sine over two\n"
+                    "periods, uniform noise in [-0.1, 0.1], fixed seed) smoothed by the server with\n"
+                    "every method of Tables 1-3, printed as those tables.\n",
+                    0, 0, cmd, code)) {
+    return code;
   }
-  absl::Duration timeout;
-  if (!absl::ParseDuration(args->Get("timeout"), &timeout)) {
-    std::fprintf(stderr, "smoothctl demo: --timeout = \"%s\": not a duration (e.g. 30s)\n",
-                 args->Get("timeout").c_str());
-    return kExitUsage;
-  }
+  const Args* args = &cmd.args;
+  const absl::Duration timeout = cmd.timeout;
 
   std::mt19937_64 rng(kSeed);
   std::vector<double> truth(kSamples), noisy(kSamples);

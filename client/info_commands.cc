@@ -6,38 +6,16 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "absl/time/time.h"
+#include "client/command_line.h"
 #include "client/commands.h"
 #include "client/connection.h"
 #include "client/exit_codes.h"
+#include "client/results_table.h"
 #include "client/table.h"
-#include "google/protobuf/util/json_util.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 
 namespace smoothd::client {
 namespace {
-
-// Parses the words; on --help or a usage error prints the help and sets `exit_code`.
-bool ParseOrHelp(const Words& words, std::vector<FlagSpec> specs, const char* usage,
-                 Args& out, absl::Duration& timeout, int& exit_code) {
-  specs.push_back({"help", "", "Show this help.", ""});
-  absl::StatusOr<Args> args = Args::Parse(words, specs);
-  const bool help = args.ok() && args->Has("help");
-  if (!args.ok() || help || !args->positionals().empty()) {
-    std::fprintf(help ? stdout : stderr, "%s\n%s", usage, Args::Help(specs).c_str());
-    if (!args.ok()) std::fprintf(stderr, "\nsmoothctl: %s\n", std::string(args.status().message()).c_str());
-    else if (!help) std::fprintf(stderr, "\nsmoothctl: unexpected argument \"%s\"\n", args->positionals()[0].c_str());
-    exit_code = help ? kExitOk : kExitUsage;
-    return false;
-  }
-  if (!absl::ParseDuration(args->Get("timeout"), &timeout)) {
-    std::fprintf(stderr, "smoothctl: --timeout = \"%s\": not a duration (e.g. 30s)\n",
-                 args->Get("timeout").c_str());
-    exit_code = kExitUsage;
-    return false;
-  }
-  out = *std::move(args);
-  return true;
-}
 
 }  // namespace
 
@@ -49,15 +27,16 @@ std::vector<FlagSpec> ConnectionFlags() {
 int RunHealth(const Words& words) {
   std::vector<FlagSpec> specs = ConnectionFlags();
   specs.push_back({"service", "NAME", "The service to ask about (\"\" = the whole server).", ""});
-  Args args;
-  absl::Duration timeout;
+  ParsedCommand cmd;
   int code = 0;
-  if (!ParseOrHelp(words, specs,
-                   "Usage: smoothctl health [flags]\n\nAsks the server's grpc.health.v1 service. "
-                   "Prints SERVING and exits 0 when it serves; exits 3 otherwise.\n",
-                   args, timeout, code)) {
+  if (!ParseCommand(words, specs,
+                    "Usage: smoothctl health [flags]\n\nAsks the server's grpc.health.v1 service. "
+                    "Prints SERVING and exits 0 when it serves; exits 3 otherwise.\n",
+                    0, 0, cmd, code)) {
     return code;
   }
+  const Args& args = cmd.args;
+  const absl::Duration timeout = cmd.timeout;
   const std::string address = ServerAddress(args.Get("server"));
   auto stub = grpc::health::v1::Health::NewStub(Connect(address));
   grpc::health::v1::HealthCheckRequest request;
@@ -79,15 +58,16 @@ int RunHealth(const Words& words) {
 int RunCapabilities(const Words& words) {
   std::vector<FlagSpec> specs = ConnectionFlags();
   specs.push_back({"json", "", "Print the Capabilities message as JSON.", ""});
-  Args args;
-  absl::Duration timeout;
+  ParsedCommand cmd;
   int code = 0;
-  if (!ParseOrHelp(words, specs,
-                   "Usage: smoothctl capabilities [flags]\n\nThe server's filters, their "
-                   "parameters (ranges, defaults), its limits and version.\n",
-                   args, timeout, code)) {
+  if (!ParseCommand(words, specs,
+                    "Usage: smoothctl capabilities [flags]\n\nThe server's filters, their "
+                    "parameters (ranges, defaults), its limits and version.\n",
+                    0, 0, cmd, code)) {
     return code;
   }
+  const Args& args = cmd.args;
+  const absl::Duration timeout = cmd.timeout;
   const std::string address = ServerAddress(args.Get("server"));
   auto stub = v1::Smoothd::NewStub(Connect(address));
   v1::Capabilities caps;
@@ -99,12 +79,7 @@ int RunCapabilities(const Words& words) {
     return kExitServer;
   }
   if (args.Has("json")) {
-    std::string json;
-    google::protobuf::util::JsonPrintOptions options;
-    options.add_whitespace = true;
-    options.preserve_proto_field_names = true;
-    (void)google::protobuf::util::MessageToJsonString(caps, &json, options);
-    std::printf("%s", json.c_str());
+    std::printf("%s", ToJson(caps).c_str());
     return kExitOk;
   }
   std::printf("smoothd %s at %s\n", caps.version().c_str(), address.c_str());

@@ -53,7 +53,9 @@ absl::StatusOr<ChannelPlan> PlanChannels(
     }
     if (override_spec.kind() == v1::CHANNEL_KIND_UNSPECIFIED) continue;
     for (int64_t c = 0; c < count; ++c) {
-      if (channels[static_cast<int>(c)].kind() == override_spec.kind()) chosen[static_cast<size_t>(c)] = o;
+      v1::ChannelKind kind = channels[static_cast<int>(c)].kind();
+      if (kind == v1::CHANNEL_KIND_UNSPECIFIED) kind = v1::CHANNEL_KIND_OTHER;  // As the proto says.
+      if (kind == override_spec.kind()) chosen[static_cast<size_t>(c)] = o;
     }
   }
   for (int o = 0; o < overrides.size(); ++o) {

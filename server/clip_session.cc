@@ -13,6 +13,13 @@
 #include "server/status.h"
 
 namespace smoothd::server {
+namespace {
+
+// A response chunk's bytes besides its samples: tags, lengths, first_frame, frame_count (at
+// most 46 bytes for three packed arrays), rounded up.
+constexpr int64_t kResponseFramingBytes = 64;
+
+}  // namespace
 
 // The channels that share one filter, and what the filter needs of them.
 struct ClipSession::Group {
@@ -44,13 +51,13 @@ absl::Status ClipSession::OnRequest(const v1::SmoothClipRequest& request) {
   switch (request.message_case()) {
     case v1::SmoothClipRequest::kHeader:
       if (has_header_) {
-        return absl::InvalidArgumentError(
+        return absl::FailedPreconditionError(
             "header: sent again; a clip has one header, in its first request");
       }
       return OnHeader(request.header());
     case v1::SmoothClipRequest::kFrames:
       if (!has_header_) {
-        return absl::InvalidArgumentError(
+        return absl::FailedPreconditionError(
             "frames: sent before the header; the first request must carry the clip header");
       }
       return OnFrames(request.frames());
@@ -119,7 +126,7 @@ absl::Status ClipSession::OnHeader(const v1::ClipHeader& header) {
   }
   if (header.response_chunk_frames() > 0) {
     const int64_t arrays = 1 + derivatives_;
-    const int64_t bytes = header.response_chunk_frames() * channels * arrays * 8;
+    const int64_t bytes = header.response_chunk_frames() * channels * arrays * 8 + kResponseFramingBytes;
     if (bytes > limits_.max_message_bytes) {
       return absl::InvalidArgumentError(absl::StrFormat(
           "header.response_chunk_frames = %d: chunks of %d bytes would exceed the server's "
@@ -236,7 +243,7 @@ absl::Status ClipSession::Smooth(Group& group) {
 
 absl::Status ClipSession::Finish(Sender send) {
   if (!has_header_) {
-    return absl::InvalidArgumentError(
+    return absl::FailedPreconditionError(
         "header: missing; the first request must carry the clip header");
   }
   if (frames_ == 0) {
@@ -274,10 +281,11 @@ absl::Status ClipSession::Finish(Sender send) {
 absl::Status ClipSession::SendFrames(Sender send) {
   const int64_t channels = this->channels();
   const int64_t arrays = 1 + derivatives_;
+  const int64_t budget = std::min<int64_t>(int64_t{1} << 20, limits_.max_message_bytes);
   const int64_t chunk_frames =
       header_.response_chunk_frames() > 0
           ? header_.response_chunk_frames()
-          : std::max<int64_t>(1, (int64_t{1} << 20) / (8 * channels * arrays));
+          : std::max<int64_t>(1, (budget - kResponseFramingBytes) / (8 * channels * arrays));
   const double rate = header_.frame_rate();
   v1::SmoothClipResponse response;
   for (int64_t first = 0; first < frames_; first += chunk_frames) {

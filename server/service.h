@@ -28,7 +28,8 @@ class SmoothdService final : public v1::Smoothd::Service {
                                const v1::GetCapabilitiesRequest* request,
                                v1::Capabilities* response) override;
 
-  // From now on new calls get UNAVAILABLE; the ones under way go on.
+  // From now on new SmoothClip and StreamFilter calls get UNAVAILABLE; those under way go on.
+  // GetCapabilities still answers (it is cheap, and tells a client which limits to expect).
   void BeginDrain() { draining_.store(true); }
   int64_t active_streams() const { return active_.load(); }
 

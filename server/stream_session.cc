@@ -15,13 +15,13 @@ absl::Status StreamSession::OnRequest(const v1::StreamFilterRequest& request,
   switch (request.message_case()) {
     case v1::StreamFilterRequest::kConfig:
       if (configured_) {
-        return absl::InvalidArgumentError(
+        return absl::FailedPreconditionError(
             "config: sent again; a stream is configured once, by its first request");
       }
       return OnConfig(request.config());
     case v1::StreamFilterRequest::kFrames: {
       if (!configured_) {
-        return absl::InvalidArgumentError(absl::StrFormat(
+        return absl::FailedPreconditionError(absl::StrFormat(
             "frames (sequence %d): sent before the config; the first request must configure "
             "the stream", request.frames().sequence()));
       }
@@ -33,7 +33,7 @@ absl::Status StreamSession::OnRequest(const v1::StreamFilterRequest& request,
       break;
   }
   return absl::InvalidArgumentError(
-      absl::StrFormat("request %d: empty; set config or frames", requests_ + 1));
+      absl::StrFormat("request %d: empty; set config or frames", requests_ + (configured_ ? 1 : 0)));
 }
 
 absl::Status StreamSession::OnConfig(const v1::StreamConfig& config) {
@@ -132,7 +132,8 @@ absl::Status StreamSession::OnFrames(const v1::StreamFrames& frames, v1::StreamF
 
 absl::StatusOr<v1::StreamSummary> StreamSession::Finish() const {
   if (!configured_) {
-    return absl::InvalidArgumentError("config: missing; the first request must configure the stream");
+    return absl::FailedPreconditionError(
+        "config: missing; the first request must configure the stream");
   }
   v1::StreamSummary summary;
   summary.set_frames(frames_);

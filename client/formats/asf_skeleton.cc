@@ -1,0 +1,108 @@
+#include "client/formats/asf_skeleton.h"
+
+#include <cstddef>
+
+#include "absl/strings/ascii.h"
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/string_view.h"
+#include "client/formats/text_file.h"
+
+namespace smoothd::client {
+namespace {
+
+bool IsRootDof(absl::string_view d) {
+  for (absl::string_view ok : {"TX", "TY", "TZ", "RX", "RY", "RZ"}) {
+    if (absl::EqualsIgnoreCase(d, ok)) return true;
+  }
+  return false;
+}
+
+bool IsBoneDof(absl::string_view d) {
+  for (absl::string_view ok : {"rx", "ry", "rz", "tx", "ty", "tz", "l"}) {
+    if (absl::EqualsIgnoreCase(d, ok)) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+const AsfSegment* AsfSkeleton::Find(const std::string& name) const {
+  for (const AsfSegment& s : segments) {
+    if (s.name == name) return &s;
+  }
+  return nullptr;
+}
+
+absl::StatusOr<AsfSkeleton> ReadAsf(const std::string& path) {
+  absl::StatusOr<TextFile> file = ReadTextFile(path);
+  if (!file.ok()) return file.status();
+  AsfSkeleton skeleton;
+  skeleton.path = path;
+  skeleton.segments.push_back({"root", {}});
+
+  absl::string_view section;
+  bool in_bone = false;
+  size_t bone_line = 0;
+  AsfSegment bone;
+  for (size_t i = 0; i < file->lines.size(); ++i) {
+    const std::vector<absl::string_view> words = SplitWords(file->lines[i]);
+    if (words.empty() || words[0][0] == '#') continue;
+    if (words[0][0] == ':') {
+      if (in_bone)
+        return LineError(*file, i,
+                         absl::StrCat("expected 'end' closing the bone begun on line ", bone_line + 1));
+      section = words[0];
+      continue;
+    }
+    if (section == ":units" && words[0] == "angle") {
+      if (words.size() != 2 || (words[1] != "deg" && words[1] != "rad")) {
+        return LineError(*file, i, "expected 'angle deg' or 'angle rad'");
+      }
+      skeleton.degrees = words[1] == "deg";
+    } else if (section == ":root" && words[0] == "order") {
+      for (size_t w = 1; w < words.size(); ++w) {
+        if (!IsRootDof(words[w])) {
+          return LineError(*file, i,
+                           absl::StrCat("root order: expected TX TY TZ RX RY RZ, found '", words[w], "'"));
+        }
+        skeleton.segments[0].dofs.emplace_back(words[w]);
+      }
+    } else if (section == ":bonedata") {
+      if (words[0] == "begin") {
+        if (in_bone)
+          return LineError(*file, i,
+                           absl::StrCat("expected 'end' before 'begin' (bone of line ", bone_line + 1, ")"));
+        in_bone = true;
+        bone_line = i;
+        bone = AsfSegment{};
+      } else if (words[0] == "end") {
+        if (!in_bone) return LineError(*file, i, "'end' without 'begin'");
+        if (bone.name.empty())
+          return LineError(*file, i, absl::StrCat("the bone begun on line ", bone_line + 1, " has no name"));
+        if (skeleton.Find(bone.name) != nullptr)
+          return LineError(*file, i, absl::StrCat("bone '", bone.name, "' is defined twice"));
+        skeleton.segments.push_back(std::move(bone));
+        in_bone = false;
+      } else if (in_bone && words[0] == "name") {
+        if (words.size() != 2) return LineError(*file, i, "expected 'name BONE'");
+        bone.name = std::string(words[1]);
+      } else if (in_bone && words[0] == "dof") {
+        for (size_t w = 1; w < words.size(); ++w) {
+          if (!IsBoneDof(words[w])) {
+            return LineError(*file, i,
+                             absl::StrCat("dof: expected rx ry rz tx ty tz or l, found '", words[w], "'"));
+          }
+          bone.dofs.emplace_back(words[w]);
+        }
+      }
+    }
+  }
+  if (in_bone) {
+    return LineError(*file, file->lines.empty() ? 0 : file->lines.size() - 1,
+                     absl::StrCat("expected 'end' closing the bone begun on line ", bone_line + 1));
+  }
+  return skeleton;
+}
+
+}  // namespace smoothd::client

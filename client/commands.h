@@ -16,6 +16,7 @@ int RunDemo(const Words& args);
 int RunSmooth(const Words& args);
 int RunStream(const Words& args);
 int RunStudy(const Words& args);
+int RunBatch(const Words& args);
 int RunHealth(const Words& args);
 int RunCapabilities(const Words& args);
 

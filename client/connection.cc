@@ -14,11 +14,40 @@ std::string ServerAddress(const std::string& flag_value) {
   return kDefaultServer;
 }
 
+namespace {
+
+// round_robin over every address the target resolves to, and transparent retries of calls
+// that fail with UNAVAILABLE (a replica going away) before the server answered.
+constexpr char kServiceConfig[] = R"({
+  "loadBalancingConfig": [{"round_robin": {}}],
+  "methodConfig": [{
+    "name": [{"service": "smoothd.v1.Smoothd"}],
+    "retryPolicy": {
+      "maxAttempts": 4,
+      "initialBackoff": "0.1s",
+      "maxBackoff": "1s",
+      "backoffMultiplier": 2,
+      "retryableStatusCodes": ["UNAVAILABLE"]
+    }
+  }]
+})";
+
+}  // namespace
+
+std::string Target(const std::string& address) {
+  if (address.find(',') == std::string::npos || address.find(":///") != std::string::npos ||
+      address.rfind("ipv4:", 0) == 0 || address.rfind("ipv6:", 0) == 0) {
+    return address;
+  }
+  return absl::StrCat(address[0] == '[' ? "ipv6:" : "ipv4:", address);
+}
+
 std::shared_ptr<grpc::Channel> Connect(const std::string& address) {
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(64 << 20);
   args.SetMaxSendMessageSize(64 << 20);
-  return grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args);
+  args.SetServiceConfigJSON(kServiceConfig);
+  return grpc::CreateCustomChannel(Target(address), grpc::InsecureChannelCredentials(), args);
 }
 
 std::unique_ptr<grpc::ClientContext> MakeContext(absl::Duration timeout) {
@@ -73,6 +102,7 @@ absl::StatusOr<ClipResult> SmoothClip(v1::Smoothd::Stub& stub, const v1::ClipHea
     if (progress) progress(static_cast<int64_t>(frames + result.samples.size() / width));
   }
   if (absl::Status s = FromGrpc(stream->Finish(), "SmoothClip"); !s.ok()) return s;
+  result.peer = context->peer();
   if (result.samples.size() != samples.size()) {
     return absl::DataLossError(absl::StrFormat(
         "SmoothClip: the server returned %d samples for the %d sent", result.samples.size(),

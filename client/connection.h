@@ -21,7 +21,14 @@ constexpr char kDefaultServer[] = "127.0.0.1:50051";
 // --server, else $SMOOTHD_SERVER, else 127.0.0.1:50051.
 std::string ServerAddress(const std::string& flag_value);
 
+// One channel to `address`: a gRPC target ("127.0.0.1:50051", "dns:///smoothd:50051") or a
+// comma-separated list of host:port ("127.0.0.1:50051,127.0.0.1:50052", with or without a
+// leading "ipv4:"). Calls are spread over every resolved address (round_robin) and retried on
+// UNAVAILABLE by gRPC's retry policy.
 std::shared_ptr<grpc::Channel> Connect(const std::string& address);
+
+// The gRPC target Connect() dials for `address`.
+std::string Target(const std::string& address);
 
 // A context whose deadline is `timeout` from now (none when timeout is zero or infinite).
 std::unique_ptr<grpc::ClientContext> MakeContext(absl::Duration timeout);
@@ -34,6 +41,7 @@ struct ClipResult {
   std::vector<double> velocity;      // Empty unless asked for.
   std::vector<double> acceleration;  // Empty unless asked for.
   v1::ClipSummary summary;
+  std::string peer;  // The server that answered ("ipv4:127.0.0.1:50051").
 };
 
 // Sends the header and the frames (frame-major, whole frames) in chunks of `chunk_frames`,

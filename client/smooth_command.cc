@@ -1,0 +1,105 @@
+// smoothctl smooth IN OUT: a mocap file through SmoothClip, written back in its format.
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "client/clip_request.h"
+#include "client/command_line.h"
+#include "client/commands.h"
+#include "client/connection.h"
+#include "client/exit_codes.h"
+#include "client/filter_flags.h"
+#include "client/formats/mocap_clip.h"
+#include "client/progress.h"
+#include "client/results_table.h"
+
+namespace smoothd::client {
+
+int RunSmooth(const Words& words) {
+  std::vector<FlagSpec> specs = ConnectionFlags();
+  for (FlagSpec& f : FilterFlags("bspline")) specs.push_back(std::move(f));
+  for (FlagSpec& f : ClipInputFlags()) specs.push_back(std::move(f));
+  specs.push_back({"format", "bvh|amc|csv", "Format of OUT.", "OUT's extension, else IN's format"});
+  specs.push_back({"json", "", "Print the summary as JSON instead of the table.", ""});
+  specs.push_back({"strict", "", "Exit 1 when a channel needs review.", ""});
+  ParsedCommand cmd;
+  int code = 0;
+  if (!ParseCommand(words, specs,
+                    "Usage: smoothctl smooth IN OUT [flags]\n\n"
+                    "Smooths the mocap file IN (BVH, ASF/AMC or CSV) with smoothd's SmoothClip and\n"
+                    "writes OUT in IN's format (or the one OUT's extension names), keeping all that\n"
+                    "is not smoothed. Prints the per-channel metrics (SM1, SM2, their %% change,\n"
+                    "deviation, review flag). --derivatives 1|2 with a B-spline also writes\n"
+                    "OUT.velocity.csv (and OUT.acceleration.csv), per second.\n\n"
+                    "Example: smoothctl smooth 11_01.amc smooth.amc --filter bspline --control-points 100\n",
+                    2, 2, cmd, code)) {
+    return code;
+  }
+  const Args& args = cmd.args;
+  const std::string in = args.positionals()[0], out = args.positionals()[1];
+  absl::StatusOr<FilterChoice> filter = FilterFromFlags(args);
+  if (!filter.ok()) {
+    std::fprintf(stderr, "smoothctl smooth: %s\n", std::string(filter.status().message()).c_str());
+    return kExitUsage;
+  }
+  std::optional<ClipFormat> format;
+  if (args.Has("format")) {
+    format = FormatFromPath(absl::StrCat("x.", args.Get("format")));
+    if (!format) {
+      std::fprintf(stderr, "smoothctl smooth: --format \"%s\": expected bvh, amc or csv\n",
+                   args.Get("format").c_str());
+      return kExitUsage;
+    }
+  }
+  absl::StatusOr<MocapClip> clip = ReadClipFromFlags(in, args);
+  if (!clip.ok()) {
+    std::fprintf(stderr, "smoothctl smooth: %s\n", std::string(clip.status().message()).c_str());
+    return kExitBadInput;
+  }
+  if (!format) format = FormatFromPath(out);
+
+  const std::string address = ServerAddress(args.Get("server"));
+  auto stub = v1::Smoothd::NewStub(Connect(address));
+  Progress progress("smoothing", 2 * clip->frames);
+  absl::StatusOr<ClipResult> result =
+      SmoothClip(*stub, MakeClipHeader(*clip, *filter), clip->samples, cmd.timeout, 4096,
+                 [&](int64_t done) { progress.Update(done); });
+  progress.Done();
+  if (!result.ok()) {
+    std::fprintf(stderr, "smoothctl smooth: %s (server %s)\n",
+                 std::string(result.status().message()).c_str(), address.c_str());
+    return kExitServer;
+  }
+  MocapClip smoothed = *clip;
+  smoothed.samples = result->samples;
+  if (absl::Status s = WriteClip(smoothed, out, format); !s.ok()) {
+    std::fprintf(stderr, "smoothctl smooth: %s\n", std::string(s.message()).c_str());
+    return kExitBadInput;
+  }
+  for (auto [values, suffix] : {std::pair{&result->velocity, ".velocity.csv"},
+                                std::pair{&result->acceleration, ".acceleration.csv"}}) {
+    if (values->empty()) continue;
+    if (absl::Status s = WriteDerivativeCsv(*clip, *values, out + suffix); !s.ok()) {
+      std::fprintf(stderr, "smoothctl smooth: %s\n", std::string(s.message()).c_str());
+      return kExitBadInput;
+    }
+  }
+  if (args.Has("json")) {
+    std::printf("%s", ToJson(result->summary).c_str());
+  } else {
+    std::printf("%s: %lld frames x %lld channels at %g Hz -> %s\n%s", in.c_str(),
+                static_cast<long long>(clip->frames), static_cast<long long>(clip->channels.size()),
+                clip->frame_rate, out.c_str(), ResultsTable(result->summary.results()).c_str());
+    if (result->summary.channels_needing_review() > 0) {
+      std::printf("%lld channel(s) may be over-smoothed (%%SM1 above the review threshold): "
+                  "check them, or smooth less (more control points, a smaller window).\n",
+                  static_cast<long long>(result->summary.channels_needing_review()));
+    }
+  }
+  if (args.Has("strict") && result->summary.channels_needing_review() > 0) return kExitNeedsReview;
+  return kExitOk;
+}
+
+}  // namespace smoothd::client

@@ -1,0 +1,175 @@
+// smoothctl stream IN OUT: replays a mocap file as a live stream through StreamFilter and
+// reports the round-trip latency of every request.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "absl/strings/str_format.h"
+#include "client/clip_request.h"
+#include "client/command_line.h"
+#include "client/commands.h"
+#include "client/connection.h"
+#include "client/exit_codes.h"
+#include "client/filter_flags.h"
+#include "client/formats/mocap_clip.h"
+#include "client/results_table.h"
+
+namespace smoothd::client {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Percentile(std::vector<double> sorted, double q) {
+  if (sorted.empty()) return 0;
+  std::sort(sorted.begin(), sorted.end());
+  const size_t i = static_cast<size_t>(std::min<double>(sorted.size() - 1, q * (sorted.size() - 1) + 0.5));
+  return sorted[i];
+}
+
+}  // namespace
+
+int RunStream(const Words& words) {
+  std::vector<FlagSpec> specs = ConnectionFlags();
+  for (FlagSpec& f : FilterFlags("kalman")) specs.push_back(std::move(f));
+  for (FlagSpec& f : ClipInputFlags()) specs.push_back(std::move(f));
+  specs.push_back({"realtime", "", "Pace the frames at the clip's frame rate.", ""});
+  specs.push_back({"frames-per-request", "N", "Frames in each request.", "1"});
+  specs.push_back({"format", "bvh|amc|csv", "Format of OUT.", "OUT's extension, else IN's format"});
+  specs.push_back({"json", "", "Print the summary and latencies as JSON.", ""});
+  specs.push_back({"strict", "", "Exit 1 when a channel needs review.", ""});
+  ParsedCommand cmd;
+  int code = 0;
+  if (!ParseCommand(words, specs,
+                    "Usage: smoothctl stream IN OUT [flags]\n\n"
+                    "Replays the mocap file IN as a live stream through smoothd's StreamFilter (a\n"
+                    "causal filter: kalman, moving_average with a trailing window, or none), writes\n"
+                    "the filtered frames to OUT, and reports each request's round-trip latency\n"
+                    "(p50, p95, p99, max). --realtime paces the frames at the clip's frame rate.\n\n"
+                    "Example: smoothctl stream 11_01.amc live.amc --filter kalman --measurement-error 0.005\n",
+                    2, 2, cmd, code)) {
+    return code;
+  }
+  const Args& args = cmd.args;
+  const std::string in = args.positionals()[0], out = args.positionals()[1];
+  absl::StatusOr<FilterChoice> filter = FilterFromFlags(args);
+  absl::StatusOr<long long> per_request = args.GetInt("frames-per-request");
+  if (!filter.ok() || !per_request.ok() || *per_request < 1) {
+    std::fprintf(stderr, "smoothctl stream: %s\n",
+                 !filter.ok() ? std::string(filter.status().message()).c_str()
+                              : "--frames-per-request: must be a whole number >= 1");
+    return kExitUsage;
+  }
+  std::optional<ClipFormat> format =
+      args.Has("format") ? FormatFromPath("x." + args.Get("format")) : FormatFromPath(out);
+  absl::StatusOr<MocapClip> clip = ReadClipFromFlags(in, args);
+  if (!clip.ok()) {
+    std::fprintf(stderr, "smoothctl stream: %s\n", std::string(clip.status().message()).c_str());
+    return kExitBadInput;
+  }
+  const size_t width = clip->channels.size();
+  const int64_t frames = clip->frames;
+  const int64_t step = *per_request;
+  const int64_t requests = (frames + step - 1) / step;
+
+  const std::string address = ServerAddress(args.Get("server"));
+  auto stub = v1::Smoothd::NewStub(Connect(address));
+  auto context = MakeContext(cmd.timeout);
+  auto stream = stub->StreamFilter(context.get());
+  v1::StreamFilterRequest config;
+  *config.mutable_config() = MakeStreamConfig(*clip, *filter);
+  stream->Write(config);
+
+  // The writer sends while this thread reads: latency is measured per sequence number.
+  const Clock::time_point start = Clock::now();
+  std::vector<std::atomic<int64_t>> sent_ns(static_cast<size_t>(requests));
+  const bool realtime = args.Has("realtime");
+  std::thread writer([&] {
+    v1::StreamFilterRequest request;
+    for (int64_t r = 0; r < requests; ++r) {
+      const int64_t first = r * step, count = std::min(step, frames - first);
+      if (realtime) {
+        std::this_thread::sleep_until(
+            start + std::chrono::nanoseconds(static_cast<int64_t>(1e9 * first / clip->frame_rate)));
+      }
+      v1::StreamFrames* f = request.mutable_frames();
+      f->set_sequence(static_cast<uint64_t>(r));
+      f->set_frame_count(count);
+      f->mutable_samples()->Assign(clip->samples.begin() + first * width,
+                                   clip->samples.begin() + (first + count) * width);
+      const int64_t now = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - start).count();
+      f->set_timestamp(static_cast<double>(now) * 1e-9);
+      sent_ns[static_cast<size_t>(r)].store(now);
+      if (!stream->Write(request)) break;
+    }
+    stream->WritesDone();
+  });
+
+  std::vector<double> output;
+  output.reserve(clip->samples.size());
+  std::vector<double> latency_ms;
+  latency_ms.reserve(static_cast<size_t>(requests));
+  v1::StreamSummary summary;
+  std::string problem;
+  v1::StreamFilterResponse response;
+  while (stream->Read(&response)) {
+    if (response.has_summary()) {
+      summary = response.summary();
+      continue;
+    }
+    const v1::StreamFrames& f = response.frames();
+    const int64_t now = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - start).count();
+    if (f.sequence() != latency_ms.size() && problem.empty()) {
+      problem = absl::StrFormat("response %d carries sequence %d: out of order", latency_ms.size(),
+                                f.sequence());
+    }
+    if (f.sequence() < static_cast<uint64_t>(requests)) {
+      latency_ms.push_back(1e-6 * static_cast<double>(now - sent_ns[f.sequence()].load()));
+    }
+    output.insert(output.end(), f.samples().begin(), f.samples().end());
+  }
+  writer.join();
+  const grpc::Status status = stream->Finish();
+  if (!status.ok()) {
+    std::fprintf(stderr, "smoothctl stream: StreamFilter: %s (server %s)\n",
+                 status.error_message().c_str(), address.c_str());
+    return kExitServer;
+  }
+  if (problem.empty() && output.size() != clip->samples.size()) {
+    problem = absl::StrFormat("%d samples came back for the %d sent", output.size(), clip->samples.size());
+  }
+  if (!problem.empty()) {
+    std::fprintf(stderr, "smoothctl stream: %s\n", problem.c_str());
+    return kExitServer;
+  }
+  MocapClip filtered = *clip;
+  filtered.samples = std::move(output);
+  if (absl::Status s = WriteClip(filtered, out, format); !s.ok()) {
+    std::fprintf(stderr, "smoothctl stream: %s\n", std::string(s.message()).c_str());
+    return kExitBadInput;
+  }
+  const double p50 = Percentile(latency_ms, 0.5), p95 = Percentile(latency_ms, 0.95),
+               p99 = Percentile(latency_ms, 0.99), max = Percentile(latency_ms, 1.0);
+  if (args.Has("json")) {
+    std::string json = ToJson(summary);
+    json.insert(json.find('{') + 1,
+                absl::StrFormat("\n \"latency_ms\": {\"p50\": %.6f, \"p95\": %.6f, \"p99\": %.6f, "
+                                "\"max\": %.6f, \"requests\": %d},",
+                                p50, p95, p99, max, latency_ms.size()));
+    std::printf("%s", json.c_str());
+  } else {
+    std::printf("%s: %lld frames x %zu channels streamed in %lld requests%s -> %s\n%s"
+                "round-trip latency per request: p50 %.3f ms, p95 %.3f ms, p99 %.3f ms, max %.3f ms\n",
+                in.c_str(), static_cast<long long>(frames), width, static_cast<long long>(requests),
+                realtime ? " (real time)" : "", out.c_str(), ResultsTable(summary.results()).c_str(),
+                p50, p95, p99, max);
+  }
+  if (args.Has("strict") && summary.channels_needing_review() > 0) return kExitNeedsReview;
+  return kExitOk;
+}
+
+}  // namespace smoothd::client

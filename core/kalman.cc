@@ -1,8 +1,10 @@
 #include "core/kalman.h"
 
 #include <cmath>
+#include <vector>
 
 #include "absl/strings/str_format.h"
+#include "core/kalman_step.h"
 
 namespace smoothd {
 namespace {
@@ -67,25 +69,64 @@ double ScalarKalman::Filter(double measurement) {
     estimate_ = measurement;
     started_ = true;
   }
-  gain_ = estimate_error_ / (estimate_error_ + params_.measurement_error);  // Eq. 6.
-  const double previous = estimate_;
-  estimate_ = previous + gain_ * (measurement - previous);                   // Eq. 7.
   if (textbook) {
-    estimate_error_ = (1.0 - gain_) * estimate_error_ + params_.process_noise +
-                      params_.adaptive_process_noise * std::abs(estimate_ - previous);  // Eq. 8.
+    return internal::TextbookKalmanStep(measurement, params_.measurement_error,
+                                        params_.process_noise, params_.adaptive_process_noise,
+                                        estimate_, estimate_error_, gain_);
   }
   // The paper convention leaves Eest at its initial value (see KalmanConvention::kPaper).
-  return estimate_;
+  gain_ = estimate_error_ / (estimate_error_ + params_.measurement_error);  // Eq. 6.
+  return internal::PaperKalmanStep(measurement, gain_, estimate_);
 }
 
 absl::StatusOr<FrameMatrix> KalmanFilterClip(const ClipView& clip, const KalmanParams& params) {
-  absl::StatusOr<ScalarKalman> filter = ScalarKalman::Create(params);
-  if (!filter.ok()) return filter.status();
+  absl::StatusOr<ScalarKalman> prototype = ScalarKalman::Create(params);
+  if (!prototype.ok()) return prototype.status();
   if (absl::Status s = ValidateClip(clip); !s.ok()) return s;
-  FrameMatrix out(clip.frames, clip.channels);
-  for (int64_t c = 0; c < clip.channels; ++c) {
-    filter->Reset();
-    for (int64_t f = 0; f < clip.frames; ++f) out(f, c) = filter->Filter(clip.at(f, c));
+  // Frame by frame, every channel at once: the channels' states sit side by side, so a frame
+  // whose channels are all measured and started runs as one vectorizable loop; any other frame
+  // takes each channel's ScalarKalman step. Both give the same bits (core/kalman_step.h).
+  const int64_t channels = clip.channels;
+  std::vector<ScalarKalman> filters(static_cast<size_t>(channels), *prototype);
+  std::vector<double> estimate(static_cast<size_t>(channels)), error(static_cast<size_t>(channels));
+  bool all_started = params.initial_estimate.has_value();
+  for (int64_t c = 0; c < channels; ++c) {
+    estimate[static_cast<size_t>(c)] = filters[static_cast<size_t>(c)].estimate();
+    error[static_cast<size_t>(c)] = filters[static_cast<size_t>(c)].estimate_error();
+  }
+  const bool textbook = params.convention == KalmanConvention::kTextbook;
+  const double r = params.measurement_error, q = params.process_noise,
+               qa = params.adaptive_process_noise;
+  const double paper_gain = params.EffectiveInitialEstimateError() /
+                            (params.EffectiveInitialEstimateError() + r);
+  FrameMatrix out(clip.frames, channels);
+  double* est = estimate.data();
+  double* err = error.data();
+  for (int64_t f = 0; f < clip.frames; ++f) {
+    const double* y = clip.samples.data() + f * channels;
+    double* o = out.data() + f * channels;
+    double probe = 0.0;  // NaN if any sample of the frame is.
+    for (int64_t c = 0; c < channels; ++c) probe += y[c] * 0.0;
+    if (all_started && !std::isnan(probe)) {
+      if (textbook) {
+        for (int64_t c = 0; c < channels; ++c) {
+          double gain;
+          o[c] = internal::TextbookKalmanStep(y[c], r, q, qa, est[c], err[c], gain);
+        }
+      } else {
+        for (int64_t c = 0; c < channels; ++c) o[c] = internal::PaperKalmanStep(y[c], paper_gain, est[c]);
+      }
+      continue;
+    }
+    all_started = true;
+    for (int64_t c = 0; c < channels; ++c) {
+      ScalarKalman& k = filters[static_cast<size_t>(c)];
+      k.SetState(est[c], err[c]);
+      o[c] = k.Filter(y[c]);
+      est[c] = k.estimate();
+      err[c] = k.estimate_error();
+      all_started = all_started && k.started();
+    }
   }
   return out;
 }

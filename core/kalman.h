@@ -66,6 +66,12 @@ class ScalarKalman {
   double estimate() const { return estimate_; }
   double estimate_error() const { return estimate_error_; }
   double gain() const { return gain_; }
+  bool started() const { return started_; }
+  // Sets the estimate and its error, as KalmanFilterClip's vectorized loop left them.
+  void SetState(double estimate, double estimate_error) {
+    estimate_ = estimate;
+    estimate_error_ = estimate_error;
+  }
 
  private:
   explicit ScalarKalman(const KalmanParams& params) : params_(params) { Reset(); }

@@ -3,44 +3,94 @@
 #include <algorithm>
 #include <cmath>
 #include <utility>
+#include <vector>
 
 #include "absl/strings/str_format.h"
 
 namespace smoothd {
 namespace {
 
-// Mean of the valid samples of z[first..last] (inclusive), NaN when none is valid.
-double WindowMean(const double* z, int64_t stride, int64_t first, int64_t last) {
-  double sum = 0.0;
-  int64_t count = 0;
+// Neumaier's compensated add of one term: the streaming filter and the offline one both use
+// it, in the same order, so they give the same bits.
+inline void CompensatedAdd(double& sum, double& compensation, double term) {
+  const double t = sum + term;
+  compensation += std::abs(sum) >= std::abs(term) ? (sum - t) + term : (term - t) + sum;
+  sum = t;
+}
+
+inline bool AllFinite(const double* row, int64_t n) {
+  double probe = 0.0;  // NaN if any value is NaN or +-Inf.
+  for (int64_t c = 0; c < n; ++c) probe += row[c] * 0.0;
+  return !std::isnan(probe);
+}
+
+// out[c] = mean of the valid z[i * C + c], i = first..last; NaN when none is. Summed in i
+// order, frame by frame, so that all channels advance together (adding 0.0 for a NaN leaves
+// the sum's bits as skipping it would: the sum is never -0.0).
+void WindowMeanRow(const double* z, int64_t channels, int64_t first, int64_t last, double* sum,
+                   double* count, double* out) {
+  std::fill(sum, sum + channels, 0.0);
+  std::fill(count, count + channels, 0.0);
   for (int64_t i = first; i <= last; ++i) {
-    const double v = z[i * stride];
-    if (std::isnan(v)) continue;
-    sum += v;
-    ++count;
+    const double* row = z + i * channels;
+    for (int64_t c = 0; c < channels; ++c) {
+      const bool valid = !std::isnan(row[c]);
+      sum[c] += valid ? row[c] : 0.0;
+      count[c] += valid ? 1.0 : 0.0;
+    }
   }
-  return count > 0 ? sum / static_cast<double>(count) : NAN;
+  for (int64_t c = 0; c < channels; ++c) out[c] = count[c] > 0.0 ? sum[c] / count[c] : NAN;
 }
 
-// The paper's in-place convention on one channel (stride apart in `z`, overwritten).
-void PaperInPlace(double* z, int64_t stride, int64_t frames, const MovingAverageParams& params) {
+// The paper's in-place convention on every channel (z frame-major, overwritten row by row).
+void PaperInPlace(double* z, int64_t frames, int64_t channels, const MovingAverageParams& params) {
   const int64_t n = params.window;
-  if (params.type == MovingAverageWindow::kTrailing) {
-    for (int64_t t = n - 1; t < frames; ++t) z[t * stride] = WindowMean(z, stride, t - n + 1, t);
-  } else {
-    const int64_t h = n / 2;
-    for (int64_t t = h; t + h < frames; ++t) z[t * stride] = WindowMean(z, stride, t - h, t + h);
+  std::vector<double> sum(static_cast<size_t>(channels)), count(sum.size()), row(sum.size());
+  const bool trailing = params.type == MovingAverageWindow::kTrailing;
+  const int64_t before = trailing ? n - 1 : n / 2, after = trailing ? 0 : n / 2;
+  for (int64_t t = before; t + after < frames; ++t) {
+    WindowMeanRow(z, channels, t - before, t + after, sum.data(), count.data(), row.data());
+    std::copy(row.begin(), row.end(), z + t * channels);
   }
 }
 
-// Textbook centered window over the raw input, truncated at the ends: the trailing filter of
-// the same width run h samples ahead, fed NaN (nothing) past the last frame, so out[t] is the
-// mean of in[max(0, t - h) .. min(frames - 1, t + h)].
-void CenteredTextbook(const double* in, double* out, int64_t stride, int64_t frames,
-                      TrailingMovingAverage& filter, int64_t h) {
-  for (int64_t j = 0; j < frames + h; ++j) {
-    const double mean = filter.Filter(j < frames ? in[j * stride] : NAN);
-    if (j >= h) out[(j - h) * stride] = mean;
+// The textbook filter on every channel: the trailing window of `window` samples run `ahead`
+// samples ahead of the output (0: trailing; h: centered, fed nothing past the last frame), so
+// out[t] is the mean of the valid in[max(0, t + ahead - window + 1) .. min(frames - 1, t + ahead)].
+// Per channel it is TrailingMovingAverage's arithmetic exactly; a frame where every sample
+// entering and leaving the window is valid runs as one vectorizable loop.
+void TextbookSliding(const double* in, double* out, int64_t frames, int64_t channels, int64_t window,
+                     int64_t ahead) {
+  const size_t width = static_cast<size_t>(channels);
+  std::vector<double> sum(width, 0.0), compensation(width, 0.0), count(width, 0.0);
+  double* s = sum.data();
+  double* k = compensation.data();
+  double* n = count.data();
+  for (int64_t j = 0; j < frames + ahead; ++j) {
+    const double* entering = j < frames ? in + j * channels : nullptr;
+    const double* leaving = j >= window ? in + (j - window) * channels : nullptr;
+    double* o = j >= ahead ? out + (j - ahead) * channels : nullptr;
+    if (entering != nullptr && leaving != nullptr && AllFinite(entering, channels) &&
+        AllFinite(leaving, channels)) {
+      for (int64_t c = 0; c < channels; ++c) {
+        CompensatedAdd(s[c], k[c], -leaving[c]);
+        CompensatedAdd(s[c], k[c], entering[c]);
+        if (o != nullptr) o[c] = (s[c] + k[c]) / n[c];
+      }
+      continue;
+    }
+    for (int64_t c = 0; c < channels; ++c) {
+      if (leaving != nullptr && !std::isnan(leaving[c])) {
+        CompensatedAdd(s[c], k[c], -leaving[c]);
+        n[c] -= 1.0;
+      }
+      if (entering != nullptr && !std::isnan(entering[c])) {
+        CompensatedAdd(s[c], k[c], entering[c]);
+        n[c] += 1.0;
+      }
+      if (n[c] == 0.0) s[c] = k[c] = 0.0;  // An empty window holds exactly nothing.
+      if (o != nullptr) o[c] = n[c] == 0.0 ? NAN : (s[c] + k[c]) / n[c];
+    }
   }
 }
 
@@ -66,23 +116,14 @@ absl::StatusOr<FrameMatrix> MovingAverage(const ClipView& clip, const MovingAver
     return absl::InvalidArgumentError(absl::StrFormat(
         "moving_average.window = %d: exceeds the clip's %d frames", params.window, clip.frames));
   }
-  FrameMatrix out = clip.matrix();
-  const int64_t stride = clip.channels;
-  for (int64_t c = 0; c < clip.channels; ++c) {
-    double* z = out.data() + c;
-    if (params.convention == MovingAverageConvention::kPaper) {
-      PaperInPlace(z, stride, clip.frames, params);
-      continue;
-    }
-    absl::StatusOr<TrailingMovingAverage> filter = TrailingMovingAverage::Create(params.window);
-    if (!filter.ok()) return filter.status();
-    if (params.type == MovingAverageWindow::kTrailing) {
-      for (int64_t t = 0; t < clip.frames; ++t) z[t * stride] = filter->Filter(clip.at(t, c));
-    } else {
-      CenteredTextbook(clip.samples.data() + c, z, stride, clip.frames, *filter,
-                       params.window / 2);
-    }
+  if (params.convention == MovingAverageConvention::kPaper) {
+    FrameMatrix out = clip.matrix();
+    PaperInPlace(out.data(), clip.frames, clip.channels, params);
+    return out;
   }
+  FrameMatrix out(clip.frames, clip.channels);
+  const int64_t ahead = params.type == MovingAverageWindow::kCentered ? params.window / 2 : 0;
+  TextbookSliding(clip.samples.data(), out.data(), clip.frames, clip.channels, params.window, ahead);
   return out;
 }
 
@@ -95,12 +136,7 @@ absl::StatusOr<TrailingMovingAverage> TrailingMovingAverage::Create(int window) 
 }
 
 double TrailingMovingAverage::Filter(double x) {
-  // Neumaier's compensated add of one term.
-  auto add = [this](double term) {
-    const double t = sum_ + term;
-    compensation_ += std::abs(sum_) >= std::abs(term) ? (sum_ - t) + term : (term - t) + sum_;
-    sum_ = t;
-  };
+  auto add = [this](double term) { CompensatedAdd(sum_, compensation_, term); };
   if (valid_[next_]) {
     add(-ring_[next_]);
     --valid_count_;

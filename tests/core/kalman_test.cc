@@ -119,6 +119,36 @@ TEST(KalmanTest, ClipFilterRunsEachChannelIndependently) {
   }
 }
 
+TEST(KalmanTest, ClipFilterEqualsScalarFiltersBitForBitWithGaps) {
+  // KalmanFilterClip runs all channels of a frame at once; with missing samples scattered
+  // (leading NaNs too, so channels start at different frames) it must still give exactly what
+  // one ScalarKalman per channel gives.
+  const int64_t frames = 300, channels = 9;
+  FrameMatrix clip(frames, channels);
+  for (int64_t f = 0; f < frames; ++f) {
+    for (int64_t c = 0; c < channels; ++c) {
+      clip(f, c) = std::sin(0.05 * f + c) * (10 + c) + ((f * 7 + c * 3) % 11) * 0.01;
+      if ((f + 3 * c) % 37 == 0 || f < c) clip(f, c) = NAN;
+    }
+  }
+  for (auto convention : {KalmanConvention::kTextbook, KalmanConvention::kPaper}) {
+    KalmanParams params;
+    params.convention = convention;
+    params.adaptive_process_noise = 0.01;
+    absl::StatusOr<FrameMatrix> out = KalmanFilterClip(ClipView::Of(clip, 120.0), params);
+    ASSERT_TRUE(out.ok());
+    for (int64_t c = 0; c < channels; ++c) {
+      ScalarKalman k = Make(params);
+      for (int64_t f = 0; f < frames; ++f) {
+        const double expected = k.Filter(clip(f, c));
+        const double got = (*out)(f, c);
+        ASSERT_TRUE(got == expected || (std::isnan(got) && std::isnan(expected)))
+            << "channel " << c << " frame " << f << ": " << got << " vs " << expected;
+      }
+    }
+  }
+}
+
 TEST(KalmanTest, InvalidParametersNameTheField) {
   KalmanParams p;
   p.measurement_error = 0;

@@ -102,6 +102,55 @@ TEST(MovingAverageTest, StreamingTrailingEqualsOfflineSampleForSample) {
   }
 }
 
+TEST(MovingAverageTest, MultiChannelClipEqualsOneStreamPerChannelBitForBit) {
+  // The offline filter advances every channel of a frame together; with gaps scattered over
+  // the channels it must give, per channel, exactly the streaming filter's output (trailing),
+  // and the streaming filter run h samples ahead (centered).
+  const int64_t frames = 400, channels = 7;
+  FrameMatrix clip(frames, channels);
+  for (int64_t f = 0; f < frames; ++f) {
+    for (int64_t c = 0; c < channels; ++c) {
+      clip(f, c) = 100 * std::cos(0.03 * f * (c + 1)) + 0.001 * ((f * 13 + c) % 17);
+      if ((f * (c + 2)) % 53 == 5 || (c == 3 && f >= 100 && f < 110)) clip(f, c) = NAN;
+    }
+  }
+  for (int window : {1, 3, 5, 9}) {
+    for (auto type : {kTrailing, kCentered}) {
+      absl::StatusOr<FrameMatrix> out =
+          MovingAverage(ClipView::Of(clip, 120.0), {window, type, kTextbook});
+      ASSERT_TRUE(out.ok());
+      const int64_t ahead = type == kCentered ? window / 2 : 0;
+      for (int64_t c = 0; c < channels; ++c) {
+        absl::StatusOr<TrailingMovingAverage> stream = TrailingMovingAverage::Create(window);
+        ASSERT_TRUE(stream.ok());
+        for (int64_t j = 0; j < frames + ahead; ++j) {
+          const double expected = stream->Filter(j < frames ? clip(j, c) : NAN);
+          if (j < ahead) continue;
+          const double got = (*out)(j - ahead, c);
+          ASSERT_TRUE(got == expected || (std::isnan(got) && std::isnan(expected)))
+              << "window " << window << " channel " << c << " frame " << j - ahead;
+        }
+      }
+    }
+  }
+}
+
+TEST(MovingAverageTest, PaperConventionTreatsEachChannelAsIfAlone) {
+  // The in-place average runs all channels together; each must equal its own one-channel run.
+  const std::vector<double> a = {1, 2, 4, 8, 16, 3, NAN, 5, 7}, b = {9, -1, 0, 2, 2, 2, 6, 1, 0};
+  FrameMatrix both(9, 2);
+  for (int f = 0; f < 9; ++f) both.row(f) << a[static_cast<size_t>(f)], b[static_cast<size_t>(f)];
+  for (auto type : {kTrailing, kCentered}) {
+    absl::StatusOr<FrameMatrix> out = MovingAverage(ClipView::Of(both, 120.0), {3, type, kPaper});
+    ASSERT_TRUE(out.ok());
+    const std::vector<double> alone_a = Smooth(a, {3, type, kPaper}), alone_b = Smooth(b, {3, type, kPaper});
+    for (int f = 0; f < 9; ++f) {
+      EXPECT_EQ((*out)(f, 0), alone_a[static_cast<size_t>(f)]) << f;
+      EXPECT_EQ((*out)(f, 1), alone_b[static_cast<size_t>(f)]) << f;
+    }
+  }
+}
+
 TEST(MovingAverageTest, StreamingSumDoesNotDriftOverLongRuns) {
   // A million samples of alternating large values: the compensated running sum must leave the
   // window mean of the last n samples exact to rounding (compared with a direct sum).

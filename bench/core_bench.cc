@@ -1,0 +1,136 @@
+// Google Benchmark over the numerical core: B-spline fit + evaluation, moving averages,
+// Kalman, metrics, and a plain copy of the same data (the physical floor), on mocap-shaped
+// clips (frames x channels, frame-major). items_processed = samples (frames x channels).
+//
+//   build/bench/core_bench --benchmark_filter=BSpline   (see docs/performance.md)
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <random>
+#include <vector>
+
+#include "benchmark/benchmark.h"
+#include "core/bspline_fit.h"
+#include "core/kalman.h"
+#include "core/metrics.h"
+#include "core/moving_average.h"
+
+namespace smoothd {
+namespace {
+
+constexpr double kRate = 120.0;
+
+// Slow sinusoids plus noise, like joint angles in degrees.
+FrameMatrix MakeClip(int64_t frames, int64_t channels) {
+  std::mt19937_64 rng(42);
+  std::normal_distribution<double> noise(0.0, 0.5);
+  FrameMatrix clip(frames, channels);
+  for (int64_t f = 0; f < frames; ++f) {
+    for (int64_t c = 0; c < channels; ++c) {
+      clip(f, c) = 40.0 * std::sin(0.01 * static_cast<double>(f) * (1.0 + 0.1 * c)) + noise(rng);
+    }
+  }
+  return clip;
+}
+
+const FrameMatrix& CachedClip(int64_t frames, int64_t channels) {
+  static std::map<std::pair<int64_t, int64_t>, FrameMatrix>* cache = new std::map<std::pair<int64_t, int64_t>, FrameMatrix>;
+  auto key = std::pair(frames, channels);
+  auto it = cache->find(key);
+  if (it == cache->end()) it = cache->emplace(key, MakeClip(frames, channels)).first;
+  return it->second;
+}
+
+// Args: total samples, channels, control points (0 = frames / 10).
+void BM_BSplineFitEvaluate(benchmark::State& state) {
+  const int64_t channels = state.range(1);
+  const int64_t frames = state.range(0) / channels;
+  const int64_t m = state.range(2) > 0 ? std::min(state.range(2), frames) : std::max<int64_t>(4, frames / 10);
+  const FrameMatrix& clip = CachedClip(frames, channels);
+  for (auto _ : state) {
+    absl::StatusOr<BSplineFit> fit = FitBSpline(ClipView::Of(clip, kRate), BSplineParams{3, m});
+    FrameMatrix out = fit->curve.EvaluateFrames(0, frames, kRate);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(state.iterations() * frames * channels);
+  state.SetBytesProcessed(state.iterations() * frames * channels * 16);  // In + out.
+  state.counters["ns_per_sample"] = benchmark::Counter(
+      static_cast<double>(frames * channels), benchmark::Counter::kIsIterationInvariantRate |
+                                                  benchmark::Counter::kInvert);
+}
+
+// The floor: reading the input and writing an output of the same size.
+void BM_Copy(benchmark::State& state) {
+  const int64_t channels = state.range(1);
+  const int64_t frames = state.range(0) / channels;
+  const FrameMatrix& clip = CachedClip(frames, channels);
+  for (auto _ : state) {
+    FrameMatrix out(frames, channels);
+    std::memcpy(out.data(), clip.data(), sizeof(double) * static_cast<size_t>(clip.size()));
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(state.iterations() * frames * channels);
+  state.SetBytesProcessed(state.iterations() * frames * channels * 16);
+  state.counters["ns_per_sample"] = benchmark::Counter(
+      static_cast<double>(frames * channels), benchmark::Counter::kIsIterationInvariantRate |
+                                                  benchmark::Counter::kInvert);
+}
+
+void BM_MovingAverage(benchmark::State& state) {
+  const int64_t channels = 132, frames = state.range(0) / channels;
+  const FrameMatrix& clip = CachedClip(frames, channels);
+  const MovingAverageParams params{static_cast<int>(state.range(1)),
+                                   state.range(2) ? MovingAverageWindow::kCentered
+                                                  : MovingAverageWindow::kTrailing,
+                                   MovingAverageConvention::kTextbook};
+  for (auto _ : state) {
+    absl::StatusOr<FrameMatrix> out = MovingAverage(ClipView::Of(clip, kRate), params);
+    benchmark::DoNotOptimize(out->data());
+  }
+  state.SetItemsProcessed(state.iterations() * frames * channels);
+}
+
+void BM_Kalman(benchmark::State& state) {
+  const int64_t channels = 132, frames = state.range(0) / channels;
+  const FrameMatrix& clip = CachedClip(frames, channels);
+  KalmanParams params;
+  params.convention = state.range(1) ? KalmanConvention::kPaper : KalmanConvention::kTextbook;
+  for (auto _ : state) {
+    absl::StatusOr<FrameMatrix> out = KalmanFilterClip(ClipView::Of(clip, kRate), params);
+    benchmark::DoNotOptimize(out->data());
+  }
+  state.SetItemsProcessed(state.iterations() * frames * channels);
+}
+
+void BM_Metrics(benchmark::State& state) {
+  const int64_t channels = 132, frames = state.range(0) / channels;
+  const FrameMatrix& clip = CachedClip(frames, channels);
+  for (auto _ : state) {
+    auto m = ComputeMetrics(ClipView::Of(clip, kRate), ClipView::Of(clip, kRate));
+    benchmark::DoNotOptimize(m->data());
+  }
+  state.SetItemsProcessed(state.iterations() * frames * channels);
+}
+
+void SizesAndChannels(benchmark::internal::Benchmark* b) {
+  for (int64_t channels : {1, 32, 132}) {
+    for (int64_t samples : {1'000, 10'000, 100'000, 1'000'000, 10'000'000}) {
+      if (samples / channels < 40) continue;
+      b->Args({samples, channels, 0});
+    }
+  }
+  for (int64_t samples : {100'000, 1'000'000, 10'000'000}) b->Args({samples, 132, 100});
+}
+
+BENCHMARK(BM_BSplineFitEvaluate)->Apply(SizesAndChannels)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Copy)->Apply(SizesAndChannels)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_MovingAverage)
+    ->ArgsProduct({{1'000'000, 10'000'000}, {3, 5}, {0, 1}})
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Kalman)->ArgsProduct({{1'000'000, 10'000'000}, {0, 1}})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Metrics)->Arg(10'000'000)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace smoothd
+
+BENCHMARK_MAIN();

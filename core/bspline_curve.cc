@@ -33,9 +33,15 @@ FrameMatrix BSplineCurve::EvaluateFrames(int64_t first_frame, int64_t count, dou
       b += derivative * (p + 1);
     }
     // One frame's row is a combination of p + 1 consecutive coefficient rows, all channels.
-    auto row = out.row(i);
-    row = b[0] * coefficients_.row(span - p);
-    for (int j = 1; j <= p; ++j) row += b[j] * coefficients_.row(span - p + j);
+    const int64_t width = channels();
+    double* row = out.data() + i * width;
+    const double* coefficient = coefficients_.data() + (span - p) * width;
+    for (int64_t c = 0; c < width; ++c) row[c] = b[0] * coefficient[c];
+    for (int j = 1; j <= p; ++j) {
+      const double bj = b[j];
+      const double* next = coefficient + j * width;
+      for (int64_t c = 0; c < width; ++c) row[c] += bj * next[c];
+    }
   }
   return out;
 }

@@ -106,7 +106,6 @@ BSplineAccumulator::BSplineAccumulator(const BSplineParams& params, KnotVector k
       gram_(static_cast<size_t>(params.control_points * (params.degree + 1)), 0.0),
       rhs_(FrameMatrix::Zero(params.control_points, channels)),
       gaps_(static_cast<size_t>(channels)),
-      valid_(static_cast<size_t>(channels), 0),
       sum_squares_(static_cast<size_t>(channels), 0.0) {}
 
 absl::StatusOr<BSplineAccumulator> BSplineAccumulator::Create(const BSplineParams& params,
@@ -137,13 +136,17 @@ absl::Status BSplineAccumulator::AddFrames(absl::Span<const double> chunk) {
         frames_));
   }
   const int p = params_.degree;
+  const int64_t width = channels_;
   std::array<double, kMaxBSplineDegree + 1> b{};
+  double* sum_squares = sum_squares_.data();
   for (int64_t i = 0; i < count; ++i) {
     const int64_t frame = next_frame_ + i;
-    const double* y = chunk.data() + i * channels_;
-    Eigen::Map<const Eigen::RowVectorXd> row(y, channels_);
-    if (!row.allFinite()) {
-      for (int64_t c = 0; c < channels_; ++c) {
+    const double* y = chunk.data() + i * width;
+    double probe = 0.0;  // NaN if any sample of the frame is NaN or +-Inf.
+    for (int64_t c = 0; c < width; ++c) probe += y[c] * 0.0;
+    const bool complete = !std::isnan(probe);
+    if (!complete) {
+      for (int64_t c = 0; c < width; ++c) {
         if (std::isinf(y[c])) return InfiniteSampleError(frame, c, y[c]);
       }
     }
@@ -152,15 +155,19 @@ absl::Status BSplineAccumulator::AddFrames(absl::Span<const double> chunk) {
     knots_.Basis(span, t, b.data());
     const int64_t first = span - p;
     AddOuter(gram_, p, first, b.data(), +1.0);
-    if (row.allFinite()) {
-      for (int a = 0; a <= p; ++a) rhs_.row(first + a) += b[static_cast<size_t>(a)] * row;
-      for (int64_t c = 0; c < channels_; ++c) {
-        ++valid_[static_cast<size_t>(c)];
-        sum_squares_[static_cast<size_t>(c)] += y[c] * y[c];
+    double* rhs = rhs_.data() + first * width;  // Row first + a is rhs + a * width.
+    if (complete) {
+      // The hot loop: p + 1 rows of the right-hand sides and the sums of squares, every
+      // channel, contiguous.
+      for (int a = 0; a <= p; ++a) {
+        const double ba = b[static_cast<size_t>(a)];
+        double* row = rhs + a * width;
+        for (int64_t c = 0; c < width; ++c) row[c] += ba * y[c];
       }
+      for (int64_t c = 0; c < width; ++c) sum_squares[c] += y[c] * y[c];
       continue;
     }
-    for (int64_t c = 0; c < channels_; ++c) {
+    for (int64_t c = 0; c < width; ++c) {
       if (std::isnan(y[c])) {
         std::vector<Gap>& gaps = gaps_[static_cast<size_t>(c)];
         if (!gaps.empty() && gaps.back().first + gaps.back().count == frame) {
@@ -170,9 +177,8 @@ absl::Status BSplineAccumulator::AddFrames(absl::Span<const double> chunk) {
         }
         continue;
       }
-      ++valid_[static_cast<size_t>(c)];
-      sum_squares_[static_cast<size_t>(c)] += y[c] * y[c];
-      for (int a = 0; a <= p; ++a) rhs_(first + a, c) += b[static_cast<size_t>(a)] * y[c];
+      sum_squares[c] += y[c] * y[c];
+      for (int a = 0; a <= p; ++a) rhs[a * width + c] += b[static_cast<size_t>(a)] * y[c];
     }
   }
   next_frame_ += count;
@@ -186,8 +192,12 @@ absl::StatusOr<BSplineFit> BSplineAccumulator::Solve() const {
   }
   const int p = params_.degree;
   const int64_t m = params_.control_points;
+  std::vector<int64_t> valid_count(static_cast<size_t>(channels_), frames_);
   for (int64_t c = 0; c < channels_; ++c) {
-    const int64_t valid = valid_[static_cast<size_t>(c)];
+    for (const Gap& gap : gaps_[static_cast<size_t>(c)]) valid_count[static_cast<size_t>(c)] -= gap.count;
+  }
+  for (int64_t c = 0; c < channels_; ++c) {
+    const int64_t valid = valid_count[static_cast<size_t>(c)];
     if (valid == 0) {
       return absl::InvalidArgumentError(absl::StrFormat(
           "clip channel %d has no valid sample: every one of its %d samples is NaN", c, frames_));
@@ -243,7 +253,7 @@ absl::StatusOr<BSplineFit> BSplineAccumulator::Solve() const {
       const double rss = sum_squares_[static_cast<size_t>(c)] - 2.0 * x.dot(rhs_.col(c)) +
                          BandQuadraticForm(band, p, x);
       fit.residual_rms[static_cast<size_t>(c)] =
-          std::sqrt(std::max(0.0, rss) / static_cast<double>(valid_[static_cast<size_t>(c)]));
+          std::sqrt(std::max(0.0, rss) / static_cast<double>(valid_count[static_cast<size_t>(c)]));
     }
     ++fit.factorizations;
   }

@@ -90,7 +90,6 @@ class BSplineAccumulator {
   std::vector<double> gram_;
   FrameMatrix rhs_;  // m x c: sum_j B_j y_j over the valid samples of each channel.
   std::vector<std::vector<Gap>> gaps_;  // Per channel, in frame order.
-  std::vector<int64_t> valid_;          // Valid samples per channel.
   std::vector<double> sum_squares_;     // sum y^2 over the valid samples, per channel.
 };
 

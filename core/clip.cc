@@ -38,12 +38,22 @@ absl::Status ValidateClip(const ClipView& clip) {
         "clip.samples has %d values, expected frames x channels = %d x %d = %d",
         clip.samples.size(), clip.frames, clip.channels, clip.frames * clip.channels));
   }
-  std::vector<bool> has_valid(static_cast<size_t>(clip.channels), false);
+  // Frame by frame: a frame of finite samples (the usual case) is checked in one pass, and
+  // marks every channel as having a valid sample.
+  std::vector<char> has_valid(static_cast<size_t>(clip.channels), 0);
+  bool all_have_valid = false;
   for (int64_t f = 0; f < clip.frames; ++f) {
+    const double* row = clip.samples.data() + f * clip.channels;
+    double probe = 0.0;  // NaN if any sample is NaN or +-Inf.
+    for (int64_t c = 0; c < clip.channels; ++c) probe += row[c] * 0.0;
+    if (!std::isnan(probe)) {
+      if (!all_have_valid) std::fill(has_valid.begin(), has_valid.end(), 1);
+      all_have_valid = true;
+      continue;
+    }
     for (int64_t c = 0; c < clip.channels; ++c) {
-      const double v = clip.at(f, c);
-      if (std::isinf(v)) return InfiniteSampleError(f, c, v);
-      if (!std::isnan(v)) has_valid[static_cast<size_t>(c)] = true;
+      if (std::isinf(row[c])) return InfiniteSampleError(f, c, row[c]);
+      if (!std::isnan(row[c])) has_valid[static_cast<size_t>(c)] = 1;
     }
   }
   for (int64_t c = 0; c < clip.channels; ++c) {

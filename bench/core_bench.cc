@@ -6,10 +6,14 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <optional>
 #include <random>
 #include <vector>
 
 #include "benchmark/benchmark.h"
+#include "Eigen/SparseCholesky"
+#include "Eigen/SparseCore"
+#include "core/band_ldlt.h"
 #include "core/bspline_fit.h"
 #include "core/kalman.h"
 #include "core/metrics.h"
@@ -111,6 +115,54 @@ void BM_Metrics(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * frames * channels);
 }
+
+// The B-spline's band solve, side by side: Eigen's SimplicialLDLT (natural ordering, dense
+// column-major right-hand sides) against core/band_ldlt.h on row-major ones, as the fit uses
+// them. Args: control points, channels (right-hand sides); p = 3.
+std::vector<double> SpdBand(int64_t m, int w) {
+  std::vector<double> band(static_cast<size_t>(m * (w + 1)), 0.1);
+  for (int64_t j = 0; j < m; ++j) band[static_cast<size_t>(j * (w + 1))] = 2.0 * w + 1.0;
+  return band;
+}
+
+void BM_BandSolveEigen(benchmark::State& state) {
+  const int64_t m = state.range(0), k = state.range(1);
+  const int w = 3;
+  const std::vector<double> band = SpdBand(m, w);
+  const FrameMatrix rhs = MakeClip(m, k);
+  for (auto _ : state) {
+    std::vector<Eigen::Triplet<double>> entries;
+    for (int64_t j = 0; j < m; ++j) {
+      for (int d = 0; d <= w && j + d < m; ++d) {
+        entries.emplace_back(static_cast<int>(j + d), static_cast<int>(j), band[static_cast<size_t>(j * (w + 1) + d)]);
+      }
+    }
+    Eigen::SparseMatrix<double> g(static_cast<int>(m), static_cast<int>(m));
+    g.setFromTriplets(entries.begin(), entries.end());
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::NaturalOrdering<int>> solver(g);
+    const Eigen::MatrixXd columns = rhs;  // Column-major, as Eigen's solve wants it.
+    FrameMatrix x = solver.solve(columns);  // And back to the fit's row-major layout.
+    benchmark::DoNotOptimize(x.data());
+  }
+  state.SetItemsProcessed(state.iterations() * m * k);
+}
+
+void BM_BandSolveLdlt(benchmark::State& state) {
+  const int64_t m = state.range(0), k = state.range(1);
+  const int w = 3;
+  const std::vector<double> band = SpdBand(m, w);
+  const FrameMatrix rhs = MakeClip(m, k);
+  for (auto _ : state) {
+    std::optional<BandLdlt> ldlt = BandLdlt::Factor(band, m, w, 0.0);
+    FrameMatrix x = rhs;
+    ldlt->Solve(x.data(), k);
+    benchmark::DoNotOptimize(x.data());
+  }
+  state.SetItemsProcessed(state.iterations() * m * k);
+}
+
+BENCHMARK(BM_BandSolveEigen)->ArgsProduct({{1000, 10000, 100000}, {1, 132}})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_BandSolveLdlt)->ArgsProduct({{1000, 10000, 100000}, {1, 132}})->Unit(benchmark::kMicrosecond);
 
 void SizesAndChannels(benchmark::internal::Benchmark* b) {
   for (int64_t channels : {1, 32, 132}) {

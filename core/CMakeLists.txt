@@ -1,5 +1,6 @@
 # Numerics only: Eigen and abseil, no I/O, no gRPC.
 add_library(smoothd_core
+  band_ldlt.cc
   bspline_basis.cc
   bspline_curve.cc
   bspline_fit.cc

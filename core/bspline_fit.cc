@@ -4,17 +4,14 @@
 #include <array>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <utility>
 
-#include "Eigen/SparseCholesky"
-#include "Eigen/SparseCore"
 #include "absl/strings/str_format.h"
+#include "core/band_ldlt.h"
 
 namespace smoothd {
 namespace {
-
-using SparseMatrix = Eigen::SparseMatrix<double>;
-using BandSolver = Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::NaturalOrdering<int>>;
 
 // Adds b b^T (p + 1 values, starting at basis function `first`) to a lower band.
 void AddOuter(std::vector<double>& band, int p, int64_t first, const double* b, double sign) {
@@ -25,56 +22,24 @@ void AddOuter(std::vector<double>& band, int p, int64_t first, const double* b, 
   }
 }
 
-// x^T G x for the symmetric G whose lower band is stored.
-double BandQuadraticForm(const std::vector<double>& band, int p, const Eigen::VectorXd& x) {
-  const int64_t m = x.size();
-  double sum = 0.0;
-  for (int64_t i = 0; i < m; ++i) {
-    const double* column = band.data() + i * (p + 1);
-    sum += column[0] * x[i] * x[i];
-    for (int d = 1; d <= p && i + d < m; ++d) sum += 2.0 * column[d] * x[i] * x[i + d];
-  }
-  return sum;
-}
-
-SparseMatrix BandToSparse(const std::vector<double>& band, int p, int64_t m) {
-  std::vector<Eigen::Triplet<double>> entries;
-  entries.reserve(band.size());
-  for (int64_t i = 0; i < m; ++i) {
-    for (int d = 0; d <= p && i + d < m; ++d) {
-      entries.emplace_back(static_cast<int>(i + d), static_cast<int>(i),
-                           band[static_cast<size_t>(i * (p + 1) + d)]);
-    }
-  }
-  SparseMatrix g(static_cast<int>(m), static_cast<int>(m));
-  g.setFromTriplets(entries.begin(), entries.end());
-  return g;
-}
-
-// lambda D2^T D2, lower triangle: the second-difference penalty of Eilers & Marx.
-SparseMatrix SecondDifferencePenalty(int64_t m, double lambda) {
+// The band (half-bandwidth p) widened to w >= 2 with lambda D2^T D2 added: the
+// second-difference penalty of Eilers & Marx.
+std::vector<double> Penalized(const std::vector<double>& band, int p, int64_t m, int w,
+                              double lambda) {
   constexpr std::array<double, 3> kD2 = {1.0, -2.0, 1.0};
-  std::vector<Eigen::Triplet<double>> entries;
+  std::vector<double> out(static_cast<size_t>(m * (w + 1)), 0.0);
+  for (int64_t j = 0; j < m; ++j) {
+    for (int d = 0; d <= p; ++d) out[static_cast<size_t>(j * (w + 1) + d)] = band[static_cast<size_t>(j * (p + 1) + d)];
+  }
   for (int64_t r = 0; r + 2 < m; ++r) {
     for (int a = 0; a < 3; ++a) {
       for (int b = 0; b <= a; ++b) {
-        entries.emplace_back(static_cast<int>(r + a), static_cast<int>(r + b),
-                             lambda * kD2[static_cast<size_t>(a)] * kD2[static_cast<size_t>(b)]);
+        out[static_cast<size_t>((r + b) * (w + 1) + (a - b))] +=
+            lambda * kD2[static_cast<size_t>(a)] * kD2[static_cast<size_t>(b)];
       }
     }
   }
-  SparseMatrix penalty(static_cast<int>(m), static_cast<int>(m));
-  penalty.setFromTriplets(entries.begin(), entries.end());
-  return penalty;
-}
-
-// Factors g; false when it is singular or numerically so (a pivot below kSingularPivot of the
-// largest diagonal entry).
-bool FactorWellPosed(const SparseMatrix& g, double max_diagonal, BandSolver& solver) {
-  solver.compute(g);
-  if (solver.info() != Eigen::Success) return false;
-  const double floor = BSplineParams::kSingularPivot * max_diagonal;
-  return (solver.vectorD().array() > floor).all();
+  return out;
 }
 
 }  // namespace
@@ -211,11 +176,12 @@ absl::StatusOr<BSplineFit> BSplineAccumulator::Solve() const {
   std::map<std::vector<Gap>, std::vector<int64_t>> groups;
   for (int64_t c = 0; c < channels_; ++c) groups[gaps_[static_cast<size_t>(c)]].push_back(c);
 
-  BSplineFit fit{BSplineCurve(knots_, FrameMatrix::Zero(m, channels_)),
+  BSplineFit fit{BSplineCurve(knots_, FrameMatrix()),
                  std::vector<bool>(static_cast<size_t>(channels_), false), gaps_,
                  std::vector<double>(static_cast<size_t>(channels_), 0.0), 0};
   FrameMatrix coefficients(m, channels_);
   std::array<double, kMaxBSplineDegree + 1> b{};
+  std::vector<double> gathered;
   for (const auto& [gaps, members] : groups) {
     std::vector<double> band = gram_;
     for (const Gap& gap : gaps) {  // The missing frames leave the normal matrix.
@@ -230,30 +196,56 @@ absl::StatusOr<BSplineFit> BSplineAccumulator::Solve() const {
     for (int64_t i = 0; i < m; ++i) {
       max_diagonal = std::max(max_diagonal, band[static_cast<size_t>(i * (p + 1))]);
     }
-    const SparseMatrix g = BandToSparse(band, p, m);
-    BandSolver solver;
-    bool regularized = false;
-    if (!FactorWellPosed(g, max_diagonal, solver)) {
-      regularized = true;
-      const SparseMatrix penalized = g + SecondDifferencePenalty(m, params_.gap_penalty * max_diagonal);
-      if (!FactorWellPosed(penalized, max_diagonal * params_.gap_penalty, solver)) {
+    const double floor = BSplineParams::kSingularPivot * max_diagonal;
+    std::optional<BandLdlt> solver = BandLdlt::Factor(band, m, p, floor);
+    const bool regularized = !solver.has_value();
+    if (regularized) {
+      const double lambda = params_.gap_penalty * max_diagonal;
+      const int w = std::max(p, 2);
+      solver = BandLdlt::Factor(Penalized(band, p, m, w, lambda), m, w,
+                                BSplineParams::kSingularPivot * lambda);
+      if (!solver.has_value()) {
         return absl::InternalError(absl::StrFormat(
             "bspline: the penalized normal matrix of channel %d is singular", members.front()));
       }
     }
-    Eigen::MatrixXd rhs(m, static_cast<Eigen::Index>(members.size()));
-    for (size_t k = 0; k < members.size(); ++k) rhs.col(static_cast<Eigen::Index>(k)) = rhs_.col(members[k]);
-    const Eigen::MatrixXd solution = solver.solve(rhs);
-    for (size_t k = 0; k < members.size(); ++k) {
-      const int64_t c = members[k];
-      const Eigen::VectorXd x = solution.col(static_cast<Eigen::Index>(k));
-      coefficients.col(c) = x;
-      fit.regularized[static_cast<size_t>(c)] = regularized;
-      // |y - B x|^2 = y^T y - 2 x^T (B^T y) + x^T G x, clamped at 0 against rounding.
-      const double rss = sum_squares_[static_cast<size_t>(c)] - 2.0 * x.dot(rhs_.col(c)) +
-                         BandQuadraticForm(band, p, x);
-      fit.residual_rms[static_cast<size_t>(c)] =
-          std::sqrt(std::max(0.0, rss) / static_cast<double>(valid_count[static_cast<size_t>(c)]));
+    // Solve in place on the group's right-hand sides, row-major: all channels at once when
+    // they share one pattern (the usual case), else the group's columns gathered.
+    const int64_t k = static_cast<int64_t>(members.size());
+    if (k == channels_) {
+      coefficients = rhs_;
+      solver->Solve(coefficients.data(), k);
+    } else {
+      gathered.resize(static_cast<size_t>(m * k));
+      for (int64_t i = 0; i < m; ++i) {
+        for (int64_t j = 0; j < k; ++j) gathered[static_cast<size_t>(i * k + j)] = rhs_(i, members[static_cast<size_t>(j)]);
+      }
+      solver->Solve(gathered.data(), k);
+      for (int64_t i = 0; i < m; ++i) {
+        for (int64_t j = 0; j < k; ++j) coefficients(i, members[static_cast<size_t>(j)]) = gathered[static_cast<size_t>(i * k + j)];
+      }
+    }
+    // |y - B x|^2 = y^T y - 2 x^T (B^T y) + x^T G x per channel, clamped at 0 against
+    // rounding; accumulated row by row so that the coefficients are read contiguously.
+    std::vector<double> cross(static_cast<size_t>(k), 0.0), quadratic(static_cast<size_t>(k), 0.0);
+    for (int64_t i = 0; i < m; ++i) {
+      const double* x = coefficients.data() + i * channels_;
+      const double* r = rhs_.data() + i * channels_;
+      const double* g = band.data() + i * (p + 1);
+      for (int64_t j = 0; j < k; ++j) {
+        const int64_t c = members[static_cast<size_t>(j)];
+        double q = g[0] * x[c] * x[c];
+        for (int d = 1; d <= p && i + d < m; ++d) q += 2.0 * g[d] * x[c] * x[d * channels_ + c];
+        cross[static_cast<size_t>(j)] += x[c] * r[c];
+        quadratic[static_cast<size_t>(j)] += q;
+      }
+    }
+    for (int64_t j = 0; j < k; ++j) {
+      const size_t c = static_cast<size_t>(members[static_cast<size_t>(j)]);
+      fit.regularized[c] = regularized;
+      const double rss = sum_squares_[c] - 2.0 * cross[static_cast<size_t>(j)] +
+                         quadratic[static_cast<size_t>(j)];
+      fit.residual_rms[c] = std::sqrt(std::max(0.0, rss) / static_cast<double>(valid_count[c]));
     }
     ++fit.factorizations;
   }

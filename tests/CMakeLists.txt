@@ -17,3 +17,11 @@ smoothd_add_tests(core smoothd_core)
 smoothd_add_tests(server smoothd_server_lib)
 add_subdirectory(e2e)
 smoothd_add_tests(client smoothd_client_lib)
+
+# Benchmarks are not pass/fail tests: CI runs each once, on small sizes, to keep them working.
+if(SMOOTHD_BUILD_BENCH)
+  add_test(NAME core_bench_smoke
+    COMMAND core_bench --benchmark_min_time=0
+      "--benchmark_filter=^BM_(BSplineFitEvaluate|Copy)/(1000|10000)/|^BM_BandSolve[A-Za-z]*/1000/|^BM_(MovingAverage|Kalman)/1000000/")
+  set_tests_properties(core_bench_smoke PROPERTIES TIMEOUT 120)
+endif()

@@ -11,7 +11,9 @@ namespace smoothd::client {
 absl::StatusOr<Args> Args::Parse(const std::vector<std::string>& args,
                                  const std::vector<FlagSpec>& specs) {
   Args out;
-  for (const FlagSpec& spec : specs) out.defaults_[spec.name] = spec.default_value;
+  for (const FlagSpec& spec : specs) {
+    if (spec.default_is_value) out.defaults_[spec.name] = spec.default_value;
+  }
   bool only_positionals = false;
   for (size_t i = 0; i < args.size(); ++i) {
     const std::string& word = args[i];

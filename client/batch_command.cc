@@ -77,7 +77,7 @@ int RunBatch(const Words& words) {
   specs.push_back({"frame-rate", "HZ", "CSV inputs without a time column: their frame rate.", "120"});
   specs.push_back({"concurrency", "N", "Clips in flight at once.", "8"});
   specs.push_back({"retries", "N", "Attempts per clip after gRPC's own retries, on UNAVAILABLE.", "3"});
-  specs.push_back({"summary", "FILE", "Where to write the JSON summary.", "OUT_DIR/batch-summary.json"});
+  specs.push_back({"summary", "FILE", "Where to write the JSON summary.", "OUT_DIR/batch-summary.json", false});
   specs.push_back({"json", "", "Print the JSON summary instead of the table.", ""});
   ParsedCommand cmd;
   int code = 0;

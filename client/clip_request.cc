@@ -3,7 +3,7 @@
 namespace smoothd::client {
 
 std::vector<FlagSpec> ClipInputFlags() {
-  return {{"asf", "FILE", "AMC input: the skeleton.", "beside the AMC (11_01.amc -> 11.asf)"},
+  return {{"asf", "FILE", "AMC input: the skeleton.", "beside the AMC (11_01.amc -> 11.asf)", false},
           {"frame-rate", "HZ", "CSV input without a time column: its frame rate.", "120"}};
 }
 

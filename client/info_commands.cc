@@ -20,7 +20,8 @@ namespace {
 }  // namespace
 
 std::vector<FlagSpec> ConnectionFlags() {
-  return {{"server", "HOST:PORT", "The smoothd server ($SMOOTHD_SERVER if set).", kDefaultServer},
+  return {{"server", "HOST:PORT", "The smoothd server.",
+           absl::StrCat("$SMOOTHD_SERVER, else ", kDefaultServer), false},
           {"timeout", "DURATION", "Deadline of each call (e.g. 30s, 5m).", "60s"}};
 }
 

@@ -21,7 +21,7 @@ int RunSmooth(const Words& words) {
   std::vector<FlagSpec> specs = ConnectionFlags();
   for (FlagSpec& f : FilterFlags("bspline")) specs.push_back(std::move(f));
   for (FlagSpec& f : ClipInputFlags()) specs.push_back(std::move(f));
-  specs.push_back({"format", "bvh|amc|csv", "Format of OUT.", "OUT's extension, else IN's format"});
+  specs.push_back({"format", "bvh|amc|csv", "Format of OUT.", "OUT's extension, else IN's format", false});
   specs.push_back({"json", "", "Print the summary as JSON instead of the table.", ""});
   specs.push_back({"strict", "", "Exit 1 when a channel needs review.", ""});
   ParsedCommand cmd;

@@ -39,7 +39,7 @@ int RunStream(const Words& words) {
   for (FlagSpec& f : ClipInputFlags()) specs.push_back(std::move(f));
   specs.push_back({"realtime", "", "Pace the frames at the clip's frame rate.", ""});
   specs.push_back({"frames-per-request", "N", "Frames in each request.", "1"});
-  specs.push_back({"format", "bvh|amc|csv", "Format of OUT.", "OUT's extension, else IN's format"});
+  specs.push_back({"format", "bvh|amc|csv", "Format of OUT.", "OUT's extension, else IN's format", false});
   specs.push_back({"json", "", "Print the summary and latencies as JSON.", ""});
   specs.push_back({"strict", "", "Exit 1 when a channel needs review.", ""});
   ParsedCommand cmd;

@@ -193,7 +193,7 @@ absl::Status WriteReport(const std::filesystem::path& dir, const std::string& cl
 int RunStudy(const Words& words) {
   std::vector<FlagSpec> specs = ConnectionFlags();
   for (FlagSpec& f : ClipInputFlags()) specs.push_back(std::move(f));
-  specs.push_back({"channel", "NAME", "The channel to study.", "root.RZ if present, else the first"});
+  specs.push_back({"channel", "NAME", "The channel to study.", "root.RZ if present, else the first", false});
   specs.push_back({"report", "DIR", "Also write DIR/index.html with the tables and SVG figures.", ""});
   specs.push_back({"review-threshold", "PCT", "%SM1 above which a result is starred.", "30"});
   ParsedCommand cmd;

@@ -18,33 +18,34 @@ absl::StatusOr<MocapClip> ReadClipFromFlags(const std::string& path, const Args&
   return ReadClip(path, options);
 }
 
-v1::ClipHeader MakeClipHeader(const MocapClip& clip, const FilterChoice& filter) {
-  v1::ClipHeader header;
+namespace {
+
+// The fields ClipHeader and StreamConfig share: channels, frame rate, filter, overrides, review.
+template <typename Message>
+Message Describe(const MocapClip& clip, const FilterChoice& filter) {
+  Message message;
   for (const MocapChannel& c : clip.channels) {
-    v1::Channel* channel = header.add_channels();
+    v1::Channel* channel = message.add_channels();
     channel->set_name(c.name);
     channel->set_kind(c.kind);
   }
-  header.set_frame_rate(clip.frame_rate);
+  message.set_frame_rate(clip.frame_rate);
+  *message.mutable_filter() = filter.filter;
+  for (const v1::ChannelOverride& o : filter.overrides) *message.add_overrides() = o;
+  if (filter.has_review_threshold) message.set_review_max_pct_sm1(filter.review_threshold);
+  return message;
+}
+
+}  // namespace
+
+v1::ClipHeader MakeClipHeader(const MocapClip& clip, const FilterChoice& filter) {
+  v1::ClipHeader header = Describe<v1::ClipHeader>(clip, filter);
   header.set_frame_count(clip.frames);
-  *header.mutable_filter() = filter.filter;
-  for (const v1::ChannelOverride& o : filter.overrides) *header.add_overrides() = o;
-  if (filter.has_review_threshold) header.set_review_max_pct_sm1(filter.review_threshold);
   return header;
 }
 
 v1::StreamConfig MakeStreamConfig(const MocapClip& clip, const FilterChoice& filter) {
-  v1::StreamConfig config;
-  for (const MocapChannel& c : clip.channels) {
-    v1::Channel* channel = config.add_channels();
-    channel->set_name(c.name);
-    channel->set_kind(c.kind);
-  }
-  config.set_frame_rate(clip.frame_rate);
-  *config.mutable_filter() = filter.filter;
-  for (const v1::ChannelOverride& o : filter.overrides) *config.add_overrides() = o;
-  if (filter.has_review_threshold) config.set_review_max_pct_sm1(filter.review_threshold);
-  return config;
+  return Describe<v1::StreamConfig>(clip, filter);
 }
 
 absl::Status WriteDerivativeCsv(const MocapClip& clip, const std::vector<double>& values,

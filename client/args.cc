@@ -34,7 +34,7 @@ absl::StatusOr<Args> Args::Parse(const std::vector<std::string>& args,
     const auto spec = std::find_if(specs.begin(), specs.end(),
                                    [&](const FlagSpec& s) { return s.name == name; });
     if (spec == specs.end()) {
-      return absl::InvalidArgumentError(absl::StrCat("unknown flag --", name, " (see --help)"));
+      return absl::InvalidArgumentError(absl::StrCat("unknown flag --", name));
     }
     if (spec->value_name.empty()) {
       if (value.has_value() && *value != "true" && *value != "false") {

@@ -117,8 +117,12 @@ int RunBatch(const Words& words) {
   }
   fs::create_directories(out_dir, ec);
 
-  const std::string server = ServerAddress(args.Get("server"));
-  auto stub = v1::Smoothd::NewStub(Connect(server));
+  absl::StatusOr<Connection> connection = ConnectFromFlags(args);
+  if (!connection.ok()) {
+    std::fprintf(stderr, "smoothctl batch: %s\n", std::string(connection.status().message()).c_str());
+    return kExitUsage;
+  }
+  const std::string server = connection->address;
   std::vector<FileResult> results(clips.size());
   std::atomic<size_t> next{0};
   std::atomic<int64_t> done{0};
@@ -143,7 +147,7 @@ int RunBatch(const Words& words) {
         for (int attempt = 0; attempt <= *retries; ++attempt) {
           if (attempt > 0) std::this_thread::sleep_for(std::chrono::milliseconds(200 << (attempt - 1)));
           ++r.attempts;
-          result = SmoothClip(*stub, header, clip->samples, cmd.timeout);
+          result = SmoothClip(*connection, header, clip->samples, cmd.timeout);
           if (result.ok() || result.status().code() != absl::StatusCode::kUnavailable) break;
         }
         if (!result.ok()) {

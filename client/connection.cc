@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <fstream>
+#include <sstream>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/ascii.h"
 #include "absl/strings/str_format.h"
 
 namespace smoothd::client {
@@ -16,12 +19,15 @@ std::string ServerAddress(const std::string& flag_value) {
 
 namespace {
 
-// round_robin over every address the target resolves to, and transparent retries of calls
-// that fail with UNAVAILABLE (a replica going away) before the server answered.
+// round_robin over every address the target resolves to, and gRPC's retries of the unary
+// call on UNAVAILABLE (a replica going away). The streaming calls are retried whole by the
+// commands instead (smoothctl batch): gRPC's replay of a client stream that died right after
+// its first message was seen to deliver the header alone to another replica.
 constexpr char kServiceConfig[] = R"({
   "loadBalancingConfig": [{"round_robin": {}}],
   "methodConfig": [{
-    "name": [{"service": "smoothd.v1.Smoothd"}],
+    "name": [{"service": "smoothd.v1.Smoothd", "method": "GetCapabilities"},
+             {"service": "grpc.health.v1.Health", "method": "Check"}],
     "retryPolicy": {
       "maxAttempts": 4,
       "initialBackoff": "0.1s",
@@ -65,13 +71,102 @@ absl::Status FromGrpc(const grpc::Status& status, const std::string& what) {
                       absl::StrCat(what, ": ", status.error_message()));
 }
 
+namespace {
+
+absl::StatusOr<std::string> ReadFile(const std::string& path, absl::string_view flag) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return absl::NotFoundError(absl::StrCat(flag, " \"", path, "\": cannot read the file"));
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+absl::StatusOr<ClipResult> SmoothClipWith(v1::Smoothd::Stub& stub,
+                                          std::unique_ptr<grpc::ClientContext> context,
+                                          const v1::ClipHeader& header,
+                                          absl::Span<const double> samples,
+                                          long long chunk_frames,
+                                          const std::function<void(int64_t)>& progress);
+
+}  // namespace
+
+std::unique_ptr<grpc::ClientContext> Connection::Context(absl::Duration timeout) const {
+  std::unique_ptr<grpc::ClientContext> context = MakeContext(timeout);
+  if (!token.empty()) context->AddMetadata("authorization", absl::StrCat("Bearer ", token));
+  return context;
+}
+
+absl::StatusOr<Connection> ConnectFromFlags(const Args& args) {
+  Connection connection;
+  connection.address = ServerAddress(args.Get("server"));
+  if (args.Has("token-file")) {
+    absl::StatusOr<std::string> token = ReadFile(args.Get("token-file"), "--token-file");
+    if (!token.ok()) return token.status();
+    connection.token = std::string(absl::StripAsciiWhitespace(*token));
+    if (const size_t nl = connection.token.find('\n'); nl != std::string::npos) {
+      connection.token = std::string(absl::StripAsciiWhitespace(connection.token.substr(0, nl)));
+    }
+    if (connection.token.empty()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("--token-file \"", args.Get("token-file"), "\": holds no token"));
+    }
+  }
+  grpc::ChannelArguments channel_args;
+  channel_args.SetMaxReceiveMessageSize(64 << 20);
+  channel_args.SetMaxSendMessageSize(64 << 20);
+  channel_args.SetServiceConfigJSON(kServiceConfig);
+  std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials();
+  if (args.Has("tls-ca") || args.Has("tls-cert") || args.Has("tls-key")) {
+    grpc::SslCredentialsOptions tls;
+    if (args.Has("tls-ca")) {
+      absl::StatusOr<std::string> ca = ReadFile(args.Get("tls-ca"), "--tls-ca");
+      if (!ca.ok()) return ca.status();
+      tls.pem_root_certs = *ca;
+    }
+    if (args.Has("tls-cert") != args.Has("tls-key")) {
+      return absl::InvalidArgumentError("--tls-cert and --tls-key: a client certificate needs both");
+    }
+    if (args.Has("tls-cert")) {
+      absl::StatusOr<std::string> cert = ReadFile(args.Get("tls-cert"), "--tls-cert");
+      if (!cert.ok()) return cert.status();
+      absl::StatusOr<std::string> key = ReadFile(args.Get("tls-key"), "--tls-key");
+      if (!key.ok()) return key.status();
+      tls.pem_cert_chain = *cert;
+      tls.pem_private_key = *key;
+    }
+    credentials = grpc::SslCredentials(tls);
+  }
+  connection.channel =
+      grpc::CreateCustomChannel(Target(connection.address), credentials, channel_args);
+  return connection;
+}
+
+absl::StatusOr<ClipResult> SmoothClip(const Connection& connection, const v1::ClipHeader& header,
+                                      absl::Span<const double> samples, absl::Duration timeout,
+                                      long long chunk_frames,
+                                      const std::function<void(int64_t)>& progress) {
+  auto stub = v1::Smoothd::NewStub(connection.channel);
+  return SmoothClipWith(*stub, connection.Context(timeout), header, samples, chunk_frames,
+                        progress);
+}
+
 absl::StatusOr<ClipResult> SmoothClip(v1::Smoothd::Stub& stub, const v1::ClipHeader& header,
                                       absl::Span<const double> samples, absl::Duration timeout,
                                       long long chunk_frames,
                                       const std::function<void(int64_t)>& progress) {
+  return SmoothClipWith(stub, MakeContext(timeout), header, samples, chunk_frames, progress);
+}
+
+namespace {
+
+absl::StatusOr<ClipResult> SmoothClipWith(v1::Smoothd::Stub& stub,
+                                          std::unique_ptr<grpc::ClientContext> context,
+                                          const v1::ClipHeader& header,
+                                          absl::Span<const double> samples,
+                                          long long chunk_frames,
+                                          const std::function<void(int64_t)>& progress) {
   const size_t width = static_cast<size_t>(std::max(1, header.channels_size()));
   const size_t frames = samples.size() / width;
-  auto context = MakeContext(timeout);
   auto stream = stub.SmoothClip(context.get());
   v1::SmoothClipRequest request;
   *request.mutable_header() = header;
@@ -111,4 +206,5 @@ absl::StatusOr<ClipResult> SmoothClip(v1::Smoothd::Stub& stub, const v1::ClipHea
   return result;
 }
 
+}  // namespace
 }  // namespace smoothd::client

@@ -11,6 +11,7 @@
 #include "absl/status/statusor.h"
 #include "absl/time/time.h"
 #include "absl/types/span.h"
+#include "client/args.h"
 #include "grpcpp/grpcpp.h"
 #include "smoothd/v1/smoothd.grpc.pb.h"
 
@@ -33,6 +34,21 @@ std::string Target(const std::string& address);
 // A context whose deadline is `timeout` from now (none when timeout is zero or infinite).
 std::unique_ptr<grpc::ClientContext> MakeContext(absl::Duration timeout);
 
+// A channel with its security: TLS (server verified against a CA, optionally a client
+// certificate for mutual TLS) and a bearer token sent with every call.
+struct Connection {
+  std::string address;
+  std::shared_ptr<grpc::Channel> channel;
+  std::string token;  // Sent as "authorization: Bearer <token>"; never printed.
+
+  // MakeContext(timeout) carrying the token.
+  std::unique_ptr<grpc::ClientContext> Context(absl::Duration timeout) const;
+};
+
+// From the flags of ConnectionFlags(): --server, --tls-ca, --tls-cert, --tls-key,
+// --token-file. Errors name the flag and the file.
+absl::StatusOr<Connection> ConnectFromFlags(const Args& args);
+
 // A grpc::Status as an absl::Status, with the server's message.
 absl::Status FromGrpc(const grpc::Status& status, const std::string& what);
 
@@ -47,6 +63,11 @@ struct ClipResult {
 // Sends the header and the frames (frame-major, whole frames) in chunks of `chunk_frames`,
 // and assembles the response. The header's channels define the frame width.
 // `progress`, when given, is told the frames sent and then received, out of 2 x frames.
+absl::StatusOr<ClipResult> SmoothClip(const Connection& connection, const v1::ClipHeader& header,
+                                      absl::Span<const double> samples, absl::Duration timeout,
+                                      long long chunk_frames = 4096,
+                                      const std::function<void(int64_t)>& progress = nullptr);
+// The same over a bare stub, without a token.
 absl::StatusOr<ClipResult> SmoothClip(v1::Smoothd::Stub& stub, const v1::ClipHeader& header,
                                       absl::Span<const double> samples, absl::Duration timeout,
                                       long long chunk_frames = 4096,

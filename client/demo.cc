@@ -113,10 +113,13 @@ int RunDemo(const Words& words) {
   for (size_t f = 0; f < kSamples; ++f) {
     for (size_t c = 0; c < width; ++c) samples[f * width + c] = noisy[f];
   }
-  const std::string address = ServerAddress(args->Get("server"));
-  auto channel = Connect(address);
-  auto stub = v1::Smoothd::NewStub(channel);
-  absl::StatusOr<ClipResult> result = SmoothClip(*stub, header, samples, timeout);
+  absl::StatusOr<Connection> connection = ConnectFromFlags(*args);
+  if (!connection.ok()) {
+    std::fprintf(stderr, "smoothctl demo: %s\n", std::string(connection.status().message()).c_str());
+    return kExitUsage;
+  }
+  const std::string address = connection->address;
+  absl::StatusOr<ClipResult> result = SmoothClip(*connection, header, samples, timeout);
   if (!result.ok()) {
     std::fprintf(stderr, "smoothctl demo: %s (server %s)\n",
                  std::string(result.status().message()).c_str(), address.c_str());

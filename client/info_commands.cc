@@ -22,7 +22,11 @@ namespace {
 std::vector<FlagSpec> ConnectionFlags() {
   return {{"server", "HOST:PORT", "The smoothd server.",
            absl::StrCat("$SMOOTHD_SERVER, else ", kDefaultServer), false},
-          {"timeout", "DURATION", "Deadline of each call (e.g. 30s, 5m).", "60s"}};
+          {"timeout", "DURATION", "Deadline of each call (e.g. 30s, 5m).", "60s"},
+          {"tls-ca", "FILE", "Use TLS; verify the server against this PEM CA bundle.", "plaintext", false},
+          {"tls-cert", "FILE", "Mutual TLS: the client's PEM certificate (with --tls-key).", ""},
+          {"tls-key", "FILE", "Mutual TLS: the client's PEM private key.", ""},
+          {"token-file", "FILE", "Send the bearer token in FILE with every call.", ""}};
 }
 
 int RunHealth(const Words& words) {
@@ -38,12 +42,17 @@ int RunHealth(const Words& words) {
   }
   const Args& args = cmd.args;
   const absl::Duration timeout = cmd.timeout;
-  const std::string address = ServerAddress(args.Get("server"));
-  auto stub = grpc::health::v1::Health::NewStub(Connect(address));
+  absl::StatusOr<Connection> connection = ConnectFromFlags(args);
+  if (!connection.ok()) {
+    std::fprintf(stderr, "smoothctl health: %s\n", std::string(connection.status().message()).c_str());
+    return kExitUsage;
+  }
+  const std::string address = connection->address;
+  auto stub = grpc::health::v1::Health::NewStub(connection->channel);
   grpc::health::v1::HealthCheckRequest request;
   request.set_service(args.Get("service"));
   grpc::health::v1::HealthCheckResponse response;
-  auto context = MakeContext(timeout);
+  auto context = connection->Context(timeout);
   const grpc::Status status = stub->Check(context.get(), request, &response);
   if (!status.ok()) {
     std::fprintf(stderr, "smoothctl health: %s: %s\n", address.c_str(),
@@ -69,10 +78,15 @@ int RunCapabilities(const Words& words) {
   }
   const Args& args = cmd.args;
   const absl::Duration timeout = cmd.timeout;
-  const std::string address = ServerAddress(args.Get("server"));
-  auto stub = v1::Smoothd::NewStub(Connect(address));
+  absl::StatusOr<Connection> connection = ConnectFromFlags(args);
+  if (!connection.ok()) {
+    std::fprintf(stderr, "smoothctl capabilities: %s\n", std::string(connection.status().message()).c_str());
+    return kExitUsage;
+  }
+  const std::string address = connection->address;
+  auto stub = v1::Smoothd::NewStub(connection->channel);
   v1::Capabilities caps;
-  auto context = MakeContext(timeout);
+  auto context = connection->Context(timeout);
   const grpc::Status status = stub->GetCapabilities(context.get(), {}, &caps);
   if (!status.ok()) {
     std::fprintf(stderr, "smoothctl capabilities: %s: %s\n", address.c_str(),

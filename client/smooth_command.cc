@@ -30,7 +30,7 @@ int RunSmooth(const Words& words) {
                     "Usage: smoothctl smooth IN OUT [flags]\n\n"
                     "Smooths the mocap file IN (BVH, ASF/AMC or CSV) with smoothd's SmoothClip and\n"
                     "writes OUT in IN's format (or the one OUT's extension names), keeping all that\n"
-                    "is not smoothed. Prints the per-channel metrics (SM1, SM2, their %% change,\n"
+                    "is not smoothed. Prints the per-channel metrics (SM1, SM2, their % change,\n"
                     "deviation, review flag). --derivatives 1|2 with a B-spline also writes\n"
                     "OUT.velocity.csv (and OUT.acceleration.csv), per second.\n\n"
                     "Example: smoothctl smooth 11_01.amc smooth.amc --filter bspline --control-points 100\n",
@@ -60,11 +60,15 @@ int RunSmooth(const Words& words) {
   }
   if (!format) format = FormatFromPath(out);
 
-  const std::string address = ServerAddress(args.Get("server"));
-  auto stub = v1::Smoothd::NewStub(Connect(address));
+  absl::StatusOr<Connection> connection = ConnectFromFlags(args);
+  if (!connection.ok()) {
+    std::fprintf(stderr, "smoothctl smooth: %s\n", std::string(connection.status().message()).c_str());
+    return kExitUsage;
+  }
+  const std::string address = connection->address;
   Progress progress("smoothing", 2 * clip->frames);
   absl::StatusOr<ClipResult> result =
-      SmoothClip(*stub, MakeClipHeader(*clip, *filter), clip->samples, cmd.timeout, 4096,
+      SmoothClip(*connection, MakeClipHeader(*clip, *filter), clip->samples, cmd.timeout, 4096,
                  [&](int64_t done) { progress.Update(done); });
   progress.Done();
   if (!result.ok()) {

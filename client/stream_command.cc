@@ -76,9 +76,14 @@ int RunStream(const Words& words) {
   const int64_t step = *per_request;
   const int64_t requests = (frames + step - 1) / step;
 
-  const std::string address = ServerAddress(args.Get("server"));
-  auto stub = v1::Smoothd::NewStub(Connect(address));
-  auto context = MakeContext(cmd.timeout);
+  absl::StatusOr<Connection> connection = ConnectFromFlags(args);
+  if (!connection.ok()) {
+    std::fprintf(stderr, "smoothctl stream: %s\n", std::string(connection.status().message()).c_str());
+    return kExitUsage;
+  }
+  const std::string address = connection->address;
+  auto stub = v1::Smoothd::NewStub(connection->channel);
+  auto context = connection->Context(cmd.timeout);
   auto stream = stub->StreamFilter(context.get());
   v1::StreamFilterRequest config;
   *config.mutable_config() = MakeStreamConfig(*clip, *filter);

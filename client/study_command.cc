@@ -90,7 +90,8 @@ struct StudyTable {
 StudyTable MakeTable(int which, const std::vector<Config>& configs,
                      const v1::ClipSummary& summary) {
   StudyTable t;
-  t.header = {"convention", which == 4 ? "SM10" : which == 5 ? "SM20" : ""};
+  t.header = {"convention"};
+  if (which <= 5) t.header.push_back(which == 4 ? "SM10" : "SM20");
   for (const Config& c : configs) {
     if (c.convention == "textbook") continue;  // The paper row names the columns.
     t.header.push_back(absl::StrCat(MethodName(c.method), " ", c.column));
@@ -98,8 +99,9 @@ StudyTable MakeTable(int which, const std::vector<Config>& configs,
   for (const char* convention : {"paper", "textbook"}) {
     std::vector<std::string> row = {convention};
     const v1::ChannelMetrics& first = summary.results(0).metrics();
-    row.push_back(which == 4 ? absl::StrFormat("%.2f", first.sm1_before())
-                  : which == 5 ? absl::StrFormat("%.2f", first.sm2_before()) : "");
+    if (which <= 5) {
+      row.push_back(absl::StrFormat("%.2f", which == 4 ? first.sm1_before() : first.sm2_before()));
+    }
     for (size_t k = 0; k < configs.size(); ++k) {
       const Config& c = configs[k];
       if (!c.convention.empty() && c.convention != convention) continue;
@@ -268,9 +270,13 @@ int RunStudy(const Words& words) {
       samples[static_cast<size_t>(f) * width + k] = clip->samples[static_cast<size_t>(f) * width_in + column];
     }
   }
-  const std::string address = ServerAddress(args.Get("server"));
-  auto stub = v1::Smoothd::NewStub(Connect(address));
-  absl::StatusOr<ClipResult> result = SmoothClip(*stub, header, samples, cmd.timeout);
+  absl::StatusOr<Connection> connection = ConnectFromFlags(args);
+  if (!connection.ok()) {
+    std::fprintf(stderr, "smoothctl study: %s\n", std::string(connection.status().message()).c_str());
+    return kExitUsage;
+  }
+  const std::string address = connection->address;
+  absl::StatusOr<ClipResult> result = SmoothClip(*connection, header, samples, cmd.timeout);
   if (!result.ok()) {
     std::fprintf(stderr, "smoothctl study: %s (server %s)\n",
                  std::string(result.status().message()).c_str(), address.c_str());

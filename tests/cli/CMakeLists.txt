@@ -1,0 +1,9 @@
+# smoothctl end to end: every subcommand as a child process against real smoothd processes on
+# free loopback ports, with Debian's python3, numpy and scipy computing the expected numbers
+# (run_cli_tests.py). The system interpreter on purpose: the packages are Debian's.
+add_test(NAME smoothctl_cli
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/run_cli_tests.py
+          --smoothd $<TARGET_FILE:smoothd> --smoothctl $<TARGET_FILE:smoothctl>
+          --source-dir ${PROJECT_SOURCE_DIR})
+# About 40 s on two cores; the bound only keeps a hung child from stalling the suite.
+set_tests_properties(smoothctl_cli PROPERTIES TIMEOUT 240)

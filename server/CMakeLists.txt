@@ -1,5 +1,6 @@
 # Adapts the RPCs to core/: validation, limits, streaming, status codes. No math here.
 add_library(smoothd_server_lib
+  auth.cc
   capabilities.cc
   channel_plan.cc
   clip_session.cc

@@ -24,12 +24,15 @@ absl::StatusOr<std::unique_ptr<SmoothdServer>> SmoothdServer::Start(const Server
   }
   std::unique_ptr<SmoothdServer> s(new SmoothdServer);
   s->host_ = options.listen.substr(0, colon);
-  s->service_ = std::make_unique<SmoothdService>(options.limits, options.log_rpcs);
+  absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials =
+      MakeServerCredentials(options.tls);
+  if (!credentials.ok()) return credentials.status();
+  s->service_ = std::make_unique<SmoothdService>(options.limits, options.log_rpcs, options.tokens);
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
-  builder.AddListeningPort(options.listen, grpc::InsecureServerCredentials(), &s->port_);
+  builder.AddListeningPort(options.listen, *credentials, &s->port_);
   builder.RegisterService(s->service_.get());
   const int max_bytes = static_cast<int>(std::min<int64_t>(options.limits.max_message_bytes, INT32_MAX));
   builder.SetMaxReceiveMessageSize(max_bytes);

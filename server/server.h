@@ -9,6 +9,7 @@
 #include "absl/status/statusor.h"
 #include "absl/time/time.h"
 #include "grpcpp/grpcpp.h"
+#include "server/auth.h"
 #include "server/limits.h"
 #include "server/service.h"
 
@@ -19,6 +20,8 @@ struct ServerOptions {
   int threads = 0;  // Most threads serving calls (each open stream holds one); 0 = default.
   ServerLimits limits;
   bool log_rpcs = true;
+  TlsFiles tls;                     // Plaintext when empty.
+  std::vector<std::string> tokens;  // Bearer tokens accepted; none = no token needed.
 };
 
 class SmoothdServer {

@@ -2,6 +2,7 @@
 
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
+#include "server/auth.h"
 #include "server/capabilities.h"
 #include "server/clip_session.h"
 #include "server/rpc_log.h"
@@ -52,6 +53,7 @@ grpc::Status SmoothdService::SmoothClip(
     }
     return status;
   };
+  if (grpc::Status auth = Authorize(*context, tokens_); !auth.ok()) return finish(auth);
   StreamSlot slot(*this);
   if (!slot.held()) return finish(slot.status());
 
@@ -80,6 +82,7 @@ grpc::Status SmoothdService::StreamFilter(
     }
     return status;
   };
+  if (grpc::Status auth = Authorize(*context, tokens_); !auth.ok()) return finish(auth);
   StreamSlot slot(*this);
   if (!slot.held()) return finish(slot.status());
 
@@ -107,11 +110,12 @@ grpc::Status SmoothdService::GetCapabilities(grpc::ServerContext* context,
                                              const v1::GetCapabilitiesRequest* /*request*/,
                                              v1::Capabilities* response) {
   const absl::Time start = absl::Now();
-  *response = MakeCapabilities(limits_);
+  grpc::Status status = Authorize(*context, tokens_);
+  if (status.ok()) *response = MakeCapabilities(limits_);
   if (log_rpcs_) {
-    LogRpc({"GetCapabilities", context->peer(), 0, 0, "", absl::Now() - start, grpc::Status::OK});
+    LogRpc({"GetCapabilities", context->peer(), 0, 0, "", absl::Now() - start, status});
   }
-  return grpc::Status::OK;
+  return status;
 }
 
 }  // namespace smoothd::server

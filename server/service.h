@@ -5,6 +5,9 @@
 
 #include <atomic>
 #include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "grpcpp/grpcpp.h"
 #include "server/limits.h"
@@ -14,8 +17,9 @@ namespace smoothd::server {
 
 class SmoothdService final : public v1::Smoothd::Service {
  public:
-  explicit SmoothdService(const ServerLimits& limits, bool log_rpcs = true)
-      : limits_(limits), log_rpcs_(log_rpcs) {}
+  explicit SmoothdService(const ServerLimits& limits, bool log_rpcs = true,
+                          std::vector<std::string> tokens = {})
+      : limits_(limits), log_rpcs_(log_rpcs), tokens_(std::move(tokens)) {}
 
   grpc::Status SmoothClip(
       grpc::ServerContext* context,
@@ -38,6 +42,7 @@ class SmoothdService final : public v1::Smoothd::Service {
 
   const ServerLimits limits_;
   const bool log_rpcs_;
+  const std::vector<std::string> tokens_;  // Never logged.
   std::atomic<bool> draining_{false};
   std::atomic<int64_t> active_{0};
 };

@@ -32,6 +32,13 @@ ABSL_FLAG(absl::Duration, drain_timeout, absl::Seconds(30),
           "On SIGTERM or SIGINT: how long calls under way may take to finish before they are "
           "cancelled. Health turns NOT_SERVING and new calls are refused at once.");
 ABSL_FLAG(bool, log_rpcs, true, "One JSON line per RPC on stderr.");
+ABSL_FLAG(std::string, tls_cert, "", "PEM certificate chain: serve TLS (with --tls_key); plaintext otherwise.");
+ABSL_FLAG(std::string, tls_key, "", "PEM private key of --tls_cert.");
+ABSL_FLAG(std::string, tls_client_ca, "",
+          "PEM CA bundle: require mutual TLS, clients presenting a certificate it signed.");
+ABSL_FLAG(std::string, auth_token_file, "",
+          "File of bearer tokens (one a line): smoothd.v1 calls must send metadata "
+          "\"authorization: Bearer <token>\" (UNAUTHENTICATED otherwise); health stays open.");
 
 int main(int argc, char** argv) {
   absl::SetProgramUsageMessage(
@@ -63,6 +70,16 @@ int main(int argc, char** argv) {
   options.limits.max_message_bytes = absl::GetFlag(FLAGS_max_message_bytes);
   options.limits.max_concurrent_streams = absl::GetFlag(FLAGS_max_concurrent_streams);
   options.log_rpcs = absl::GetFlag(FLAGS_log_rpcs);
+  options.tls = {absl::GetFlag(FLAGS_tls_cert), absl::GetFlag(FLAGS_tls_key),
+                 absl::GetFlag(FLAGS_tls_client_ca)};
+  if (const std::string path = absl::GetFlag(FLAGS_auth_token_file); !path.empty()) {
+    absl::StatusOr<std::vector<std::string>> tokens = smoothd::server::ReadTokenFile(path);
+    if (!tokens.ok()) {
+      std::fprintf(stderr, "smoothd: %s\n", std::string(tokens.status().message()).c_str());
+      return 2;
+    }
+    options.tokens = *std::move(tokens);
+  }
   const absl::Duration drain = absl::GetFlag(FLAGS_drain_timeout);
   for (auto [name, value] : {std::pair{"max_clip_samples", options.limits.max_clip_samples},
                              std::pair{"max_channels", options.limits.max_channels},
@@ -86,9 +103,12 @@ int main(int argc, char** argv) {
     return 1;
   }
   smoothd::server::LogEvent(
-      "listening", absl::StrFormat("\"address\":%s,\"port\":%d",
-                                   smoothd::server::JsonString((*server)->address()),
-                                   (*server)->port()));
+      "listening",
+      absl::StrFormat("\"address\":%s,\"port\":%d,\"tls\":%s,\"mutual_tls\":%s,\"tokens\":%s",
+                      smoothd::server::JsonString((*server)->address()), (*server)->port(),
+                      options.tls.enabled() ? "true" : "false",
+                      options.tls.client_ca.empty() ? "false" : "true",
+                      options.tokens.empty() ? "false" : "true"));
   int signal = 0;
   sigwait(&stop_signals, &signal);
   smoothd::server::LogEvent(

@@ -59,12 +59,14 @@ absl::StatusOr<std::unique_ptr<SmoothdServer>> SmoothdServer::Start(const Server
 
 std::string SmoothdServer::address() const { return absl::StrCat(host_, ":", port_); }
 
-void SmoothdServer::Shutdown(absl::Duration drain_timeout) {
+void SmoothdServer::Shutdown(absl::Duration drain_timeout,
+                             const std::function<void()>& on_draining) {
   // NOT_SERVING first, while the port still answers, so that health checks see it.
   grpc::HealthCheckServiceInterface* health = server_->GetHealthCheckService();
   health->SetServingStatus(false);
   health->SetServingStatus(kServiceName, false);
   service_->BeginDrain();
+  if (on_draining) on_draining();
   // Our calls get until the deadline. Streams that never end by themselves (a health Watch)
   // must not hold the process: once ours are done, the rest is cancelled at once.
   const absl::Time deadline = absl::Now() + drain_timeout;

@@ -3,6 +3,7 @@
 #ifndef SMOOTHD_SERVER_SERVER_H_
 #define SMOOTHD_SERVER_SERVER_H_
 
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -35,7 +36,8 @@ class SmoothdServer {
   // (UNAVAILABLE), those under way given until `drain_timeout` to finish; then everything
   // still open (theirs past the deadline, health watches) is cancelled and the port closed.
   // Returns once every call has ended.
-  void Shutdown(absl::Duration drain_timeout);
+  // `on_draining` runs once health says NOT_SERVING and new streams are refused.
+  void Shutdown(absl::Duration drain_timeout, const std::function<void()>& on_draining = nullptr);
 
   SmoothdService& service() { return *service_; }
 

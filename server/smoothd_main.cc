@@ -111,12 +111,15 @@ int main(int argc, char** argv) {
                       options.tokens.empty() ? "false" : "true"));
   int signal = 0;
   sigwait(&stop_signals, &signal);
-  smoothd::server::LogEvent(
-      "draining", absl::StrFormat("\"signal\":%s,\"active_streams\":%d,\"drain_timeout_s\":%.3f",
-                                  smoothd::server::JsonString(signal == SIGTERM ? "SIGTERM" : "SIGINT"),
-                                  (*server)->service().active_streams(),
-                                  absl::ToDoubleSeconds(drain)));
-  (*server)->Shutdown(drain);
+  // Logged once health says NOT_SERVING and new streams are refused, so that what a reader of
+  // the log sees next is the drain.
+  (*server)->Shutdown(drain, [&] {
+    smoothd::server::LogEvent(
+        "draining",
+        absl::StrFormat("\"signal\":%s,\"active_streams\":%d,\"drain_timeout_s\":%.3f",
+                        smoothd::server::JsonString(signal == SIGTERM ? "SIGTERM" : "SIGINT"),
+                        (*server)->service().active_streams(), absl::ToDoubleSeconds(drain)));
+  });
   smoothd::server::LogEvent("stopped");
   return 0;
 }

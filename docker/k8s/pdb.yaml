@@ -1,0 +1,12 @@
+# Voluntary disruptions (node drains, upgrades) take down at most one pod at a time.
+apiVersion: policy/v1
+kind: PodDisruptionBudget
+metadata:
+  name: smoothd
+  labels:
+    app.kubernetes.io/name: smoothd
+spec:
+  maxUnavailable: 1
+  selector:
+    matchLabels:
+      app.kubernetes.io/name: smoothd

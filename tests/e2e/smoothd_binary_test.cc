@@ -433,8 +433,10 @@ TEST_F(SmoothdBinaryTest, AnOpenHealthWatchDoesNotHoldTheDrain) {
   std::optional<std::string> draining = server_->WaitForLine(IsEvent("draining"), kLogTimeout);
   ASSERT_TRUE(draining.has_value()) << Stderr();
   EXPECT_EQ(Field(*ParseJson(*draining), "active_streams").number_value(), 0);
-  ASSERT_TRUE(watch->Read(&health));
-  EXPECT_EQ(health.status(), HealthCheckResponse::NOT_SERVING);
+  // With nothing of ours under way the server closes at once: the Watch either hears
+  // NOT_SERVING first or is cancelled by the closing port (which one is a race); it never hears
+  // SERVING again. (SigtermDrainsAnOpenStreamThenExitsZero pins NOT_SERVING during a drain.)
+  if (watch->Read(&health)) EXPECT_EQ(health.status(), HealthCheckResponse::NOT_SERVING);
   // 5 s: generous for an idle server, and far inside the drain timeout.
   EXPECT_EQ(server_->WaitForExit(5s), std::optional<int>(0))
       << "still running 5 s after SIGTERM with only a health Watch open; stderr:\n" << Stderr();

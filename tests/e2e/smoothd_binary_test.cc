@@ -436,7 +436,9 @@ TEST_F(SmoothdBinaryTest, AnOpenHealthWatchDoesNotHoldTheDrain) {
   // With nothing of ours under way the server closes at once: the Watch either hears
   // NOT_SERVING first or is cancelled by the closing port (which one is a race); it never hears
   // SERVING again. (SigtermDrainsAnOpenStreamThenExitsZero pins NOT_SERVING during a drain.)
-  if (watch->Read(&health)) EXPECT_EQ(health.status(), HealthCheckResponse::NOT_SERVING);
+  if (watch->Read(&health)) {
+    EXPECT_EQ(health.status(), HealthCheckResponse::NOT_SERVING);
+  }
   // 5 s: generous for an idle server, and far inside the drain timeout.
   EXPECT_EQ(server_->WaitForExit(5s), std::optional<int>(0))
       << "still running 5 s after SIGTERM with only a health Watch open; stderr:\n" << Stderr();

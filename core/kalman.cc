@@ -50,6 +50,18 @@ absl::StatusOr<ScalarKalman> ScalarKalman::Create(const KalmanParams& params) {
   return ScalarKalman(params);
 }
 
+absl::Status ScalarKalman::Restore(const State& state) {
+  if (!(std::isfinite(state.estimate_error) && state.estimate_error > 0.0) ||
+      (state.started && !std::isfinite(state.estimate)) || !std::isfinite(state.gain)) {
+    return absl::InvalidArgumentError("kalman state: not a state of this filter");
+  }
+  estimate_ = state.started ? state.estimate : NAN;
+  estimate_error_ = state.estimate_error;
+  gain_ = state.gain;
+  started_ = state.started;
+  return absl::OkStatus();
+}
+
 void ScalarKalman::Reset() {
   estimate_error_ = params_.EffectiveInitialEstimateError();
   gain_ = 0.0;

@@ -67,6 +67,16 @@ class ScalarKalman {
   double estimate_error() const { return estimate_error_; }
   double gain() const { return gain_; }
   bool started() const { return started_; }
+  // Everything the filter remembers, so that a stream can go on elsewhere: a filter of the
+  // same parameters given Restore(state()) continues bit for bit.
+  struct State {
+    double estimate = 0.0, estimate_error = 0.0, gain = 0.0;
+    bool started = false;
+  };
+  State state() const { return {estimate_, estimate_error_, gain_, started_}; }
+  // Fails, changing nothing, unless the error is finite and > 0 and a started estimate finite.
+  absl::Status Restore(const State& state);
+
   // Sets the estimate and its error, as KalmanFilterClip's vectorized loop left them.
   void SetState(double estimate, double estimate_error) {
     estimate_ = estimate;

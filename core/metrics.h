@@ -58,6 +58,21 @@ class MetricsAccumulator {
   void SetResidualRms(double rms);
   ChannelMetrics Finish(const ReviewThresholds& thresholds = {}) const;
 
+  // Everything accumulated so far, so that a stream's metrics can go on elsewhere.
+  struct State {
+    SmoothnessSeries before, after;
+    double sum_sq_dev = 0.0, max_abs_dev = 0.0;
+    int64_t valid = 0;
+  };
+  State state() const { return {before_, after_, sum_sq_dev_, max_abs_dev_, valid_}; }
+  void Restore(const State& s) {
+    before_ = s.before;
+    after_ = s.after;
+    sum_sq_dev_ = s.sum_sq_dev;
+    max_abs_dev_ = s.max_abs_dev;
+    valid_ = s.valid;
+  }
+
  private:
   SmoothnessSeries before_, after_;
   double sum_sq_dev_ = 0.0;

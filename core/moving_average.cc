@@ -156,6 +156,38 @@ double TrailingMovingAverage::Filter(double x) {
   return (sum_ + compensation_) / static_cast<double>(valid_count_);
 }
 
+TrailingMovingAverage::State TrailingMovingAverage::state() const {
+  State s;
+  s.ring.resize(ring_.size());
+  for (size_t i = 0; i < ring_.size(); ++i) s.ring[i] = valid_[i] ? ring_[i] : NAN;
+  s.next = static_cast<int64_t>(next_);
+  s.sum = sum_;
+  s.compensation = compensation_;
+  return s;
+}
+
+absl::Status TrailingMovingAverage::Restore(const State& state) {
+  if (state.ring.size() != ring_.size() || state.next < 0 ||
+      state.next >= static_cast<int64_t>(ring_.size()) || !std::isfinite(state.sum) ||
+      !std::isfinite(state.compensation)) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "moving average state: does not fit a %d-sample window", ring_.size()));
+  }
+  for (double v : state.ring) {
+    if (std::isinf(v)) return absl::InvalidArgumentError("moving average state: infinite sample");
+  }
+  valid_count_ = 0;
+  for (size_t i = 0; i < ring_.size(); ++i) {
+    valid_[i] = !std::isnan(state.ring[i]);
+    ring_[i] = valid_[i] ? state.ring[i] : 0.0;
+    valid_count_ += valid_[i] ? 1 : 0;
+  }
+  next_ = static_cast<size_t>(state.next);
+  sum_ = state.sum;
+  compensation_ = state.compensation;
+  return absl::OkStatus();
+}
+
 void TrailingMovingAverage::Reset() {
   std::fill(ring_.begin(), ring_.end(), 0.0);
   std::fill(valid_.begin(), valid_.end(), false);

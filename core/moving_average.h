@@ -55,6 +55,17 @@ class TrailingMovingAverage {
   void Reset();
   int window() const { return static_cast<int>(ring_.size()); }
 
+  // Everything the filter remembers, so that a stream can go on elsewhere: a filter given
+  // Restore(state()) continues bit for bit.
+  struct State {
+    std::vector<double> ring;  // The last `window` inputs, NaN for a missing one.
+    int64_t next = 0;          // The slot the next sample goes to.
+    double sum = 0.0, compensation = 0.0;
+  };
+  State state() const;
+  // Fails, changing nothing, when `state` does not fit this filter (ring size, slot, finite).
+  absl::Status Restore(const State& state);
+
  private:
   explicit TrailingMovingAverage(int window) : ring_(static_cast<size_t>(window), 0.0) {}
 

@@ -15,7 +15,8 @@ add_custom_command(
   DEPENDS ${SMOOTHD_HEALTH_PROTO_DIR}/grpc/health/v1/health.proto
   COMMENT "Generating grpc.health.v1")
 
-add_library(smoothd_proto ${CMAKE_CURRENT_SOURCE_DIR}/smoothd/v1/smoothd.proto ${health_sources})
+add_library(smoothd_proto ${CMAKE_CURRENT_SOURCE_DIR}/smoothd/v1/smoothd.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/smoothd/internal/stream_state.proto ${health_sources})
 target_link_libraries(smoothd_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 target_include_directories(smoothd_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 target_compile_options(smoothd_proto PRIVATE -w)  # Generated code.

@@ -2,10 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "server/metrics_proto.h"
+#include "server/stream_state.h"
+#include "smoothd/internal/stream_state.pb.h"
 
 namespace smoothd::server {
 
@@ -86,7 +90,127 @@ absl::Status StreamSession::OnConfig(const v1::StreamConfig& config) {
   thresholds_.max_pct_sm1 = config.has_review_max_pct_sm1() ? config.review_max_pct_sm1()
                                                             : ReviewThresholds{}.max_pct_sm1;
   filters_ = absl::StrJoin(group_names, "+");
+  if (config.resume_every() < 0) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "config.resume_every = %d: must be >= 0 frames (0 = no resume tokens)",
+        config.resume_every()));
+  }
+  resume_every_ = config.resume_every();
+  fingerprint_ = ConfigFingerprint(config);
+  if (!config.resume_token().empty()) {
+    if (absl::Status s = Resume(config.resume_token()); !s.ok()) return s;
+  }
   configured_ = true;
+  return absl::OkStatus();
+}
+
+std::string StreamSession::ResumeToken() const {
+  internal::StreamState state;
+  state.set_version(kStreamStateVersion);
+  state.set_config_fingerprint(fingerprint_);
+  state.set_frames(frames_);
+  state.set_requests(requests_);
+  auto series = [](const SmoothnessSeries& s, internal::SeriesState& out) {
+    out.set_sm1(s.sm1);
+    out.set_sm2(s.sm2);
+    out.set_prev(s.prev);
+    out.set_prev2(s.prev2);
+  };
+  for (size_t c = 0; c < names_.size(); ++c) {
+    internal::ChannelState* channel = state.add_channels();
+    std::visit(
+        [&](const auto& filter) {
+          using F = std::decay_t<decltype(filter)>;
+          if constexpr (std::is_same_v<F, ScalarKalman>) {
+            const ScalarKalman::State k = filter.state();
+            internal::KalmanState* out = channel->mutable_kalman();
+            out->set_estimate(k.estimate);
+            out->set_estimate_error(k.estimate_error);
+            out->set_gain(k.gain);
+            out->set_started(k.started);
+          } else if constexpr (std::is_same_v<F, TrailingMovingAverage>) {
+            const TrailingMovingAverage::State m = filter.state();
+            internal::MovingAverageState* out = channel->mutable_moving_average();
+            out->mutable_ring()->Add(m.ring.begin(), m.ring.end());
+            out->set_next(m.next);
+            out->set_sum(m.sum);
+            out->set_compensation(m.compensation);
+          } else {
+            channel->set_none(true);
+          }
+        },
+        filters_per_channel_[c]);
+    const MetricsAccumulator::State m = metrics_[c].state();
+    internal::MetricsState* out = channel->mutable_metrics();
+    series(m.before, *out->mutable_before());
+    series(m.after, *out->mutable_after());
+    out->set_sum_sq_dev(m.sum_sq_dev);
+    out->set_max_abs_dev(m.max_abs_dev);
+    out->set_valid(m.valid);
+  }
+  return state.SerializeAsString();
+}
+
+absl::Status StreamSession::Resume(const std::string& token) {
+  auto invalid = [](absl::string_view why) {
+    return absl::InvalidArgumentError(absl::StrCat("config.resume_token: ", why));
+  };
+  internal::StreamState state;
+  if (!state.ParseFromString(token)) return invalid("not a resume token");
+  if (state.version() != kStreamStateVersion) {
+    return invalid(absl::StrFormat("version %d, this server reads version %d", state.version(),
+                                   kStreamStateVersion));
+  }
+  if (state.config_fingerprint() != fingerprint_) {
+    return invalid("made by a stream with another config (channels or filters differ)");
+  }
+  if (state.channels_size() != static_cast<int>(names_.size()) || state.frames() < 0 ||
+      state.requests() < 0) {
+    return invalid("does not fit this stream's channels");
+  }
+  // Restore into copies first, so that a bad token changes nothing.
+  std::vector<ChannelFilter> filters = filters_per_channel_;
+  std::vector<MetricsAccumulator> metrics = metrics_;
+  auto series = [](const internal::SeriesState& s) {
+    SmoothnessSeries out;
+    out.sm1 = s.sm1();
+    out.sm2 = s.sm2();
+    out.prev = s.prev();
+    out.prev2 = s.prev2();
+    return out;
+  };
+  for (size_t c = 0; c < names_.size(); ++c) {
+    const internal::ChannelState& channel = state.channels(static_cast<int>(c));
+    absl::Status restored = std::visit(
+        [&](auto& filter) -> absl::Status {
+          using F = std::decay_t<decltype(filter)>;
+          if constexpr (std::is_same_v<F, ScalarKalman>) {
+            if (!channel.has_kalman()) return invalid("a channel's filter differs");
+            const internal::KalmanState& k = channel.kalman();
+            return filter.Restore({k.estimate(), k.estimate_error(), k.gain(), k.started()});
+          } else if constexpr (std::is_same_v<F, TrailingMovingAverage>) {
+            if (!channel.has_moving_average()) return invalid("a channel's filter differs");
+            const internal::MovingAverageState& m = channel.moving_average();
+            TrailingMovingAverage::State s;
+            s.ring.assign(m.ring().begin(), m.ring().end());
+            s.next = m.next();
+            s.sum = m.sum();
+            s.compensation = m.compensation();
+            return filter.Restore(s);
+          } else {
+            return channel.has_none() ? absl::OkStatus() : invalid("a channel's filter differs");
+          }
+        },
+        filters[c]);
+    if (!restored.ok()) return invalid(restored.message());
+    const internal::MetricsState& m = channel.metrics();
+    metrics[c].Restore({series(m.before()), series(m.after()), m.sum_sq_dev(), m.max_abs_dev(),
+                        m.valid()});
+  }
+  filters_per_channel_ = std::move(filters);
+  metrics_ = std::move(metrics);
+  frames_ = state.frames();
+  requests_ = state.requests();
   return absl::OkStatus();
 }
 
@@ -125,8 +249,14 @@ absl::Status StreamSession::OnFrames(const v1::StreamFrames& frames, v1::StreamF
                         filters_per_channel_[c]);
     metrics_[c].Add(in[i], dst[i]);
   }
+  const int64_t before = frames_;
   frames_ += count;
   ++requests_;
+  if (resume_every_ > 0 && frames_ / resume_every_ != before / resume_every_) {
+    out.set_resume_token(ResumeToken());
+  } else {
+    out.clear_resume_token();
+  }
   return absl::OkStatus();
 }
 

@@ -43,6 +43,8 @@ class StreamSession {
 
   absl::Status OnConfig(const v1::StreamConfig& config);
   absl::Status OnFrames(const v1::StreamFrames& frames, v1::StreamFrames& out);
+  std::string ResumeToken() const;
+  absl::Status Resume(const std::string& token);
 
   ServerLimits limits_;
   bool configured_ = false;
@@ -54,6 +56,8 @@ class StreamSession {
   std::string filters_;
   int64_t frames_ = 0;
   int64_t requests_ = 0;
+  int64_t resume_every_ = 0;
+  uint64_t fingerprint_ = 0;
 };
 
 }  // namespace smoothd::server

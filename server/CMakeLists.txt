@@ -11,6 +11,7 @@ add_library(smoothd_server_lib
   status.cc
   stream_session.cc
   stream_state.cc
+  watchdog.cc
 )
 target_include_directories(smoothd_server_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(smoothd_server_lib PRIVATE SMOOTHD_VERSION="${PROJECT_VERSION}")

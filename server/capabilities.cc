@@ -117,6 +117,9 @@ v1::Capabilities MakeCapabilities(const ServerLimits& limits) {
   l->set_max_channels(limits.max_channels);
   l->set_max_message_bytes(limits.max_message_bytes);
   l->set_max_concurrent_streams(limits.max_concurrent_streams);
+  l->set_idle_timeout_seconds(limits.idle_timeout == absl::InfiniteDuration()
+                                  ? 0.0
+                                  : absl::ToDoubleSeconds(limits.idle_timeout));
   return caps;
 }
 

@@ -241,7 +241,7 @@ absl::Status ClipSession::Smooth(Group& group) {
   return absl::OkStatus();
 }
 
-absl::Status ClipSession::Finish(Sender send) {
+absl::Status ClipSession::Finish(Sender send, const std::function<bool()>& cancelled) {
   if (!has_header_) {
     return absl::FailedPreconditionError(
         "header: missing; the first request must carry the clip header");
@@ -269,6 +269,7 @@ absl::Status ClipSession::Finish(Sender send) {
         return s;
       }
     }
+    if (cancelled && cancelled()) return absl::CancelledError("cancelled before smoothing ended");
     if (absl::Status s = Smooth(*group); !s.ok()) return s;
   }
   if (absl::Status s = SendFrames(send); !s.ok()) return s;

@@ -5,6 +5,7 @@
 #define SMOOTHD_SERVER_CLIP_SESSION_H_
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -32,8 +33,10 @@ class ClipSession {
 
   // After the client's last request: smooths, then sends the frames in chunks and the summary.
   // `send` returns false when the client is gone, which ends the work (CANCELLED).
+  // `cancelled`, when given, is asked between the filters' work: a call past its deadline, or
+  // cancelled, stops there (CANCELLED).
   using Sender = absl::FunctionRef<bool(const v1::SmoothClipResponse&)>;
-  absl::Status Finish(Sender send);
+  absl::Status Finish(Sender send, const std::function<bool()>& cancelled = nullptr);
 
   // For the RPC log.
   int64_t frames() const { return frames_; }

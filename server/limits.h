@@ -5,6 +5,8 @@
 
 #include <cstdint>
 
+#include "absl/time/time.h"
+
 namespace smoothd::server {
 
 struct ServerLimits {
@@ -14,6 +16,8 @@ struct ServerLimits {
   int64_t max_channels = 4096;
   int64_t max_message_bytes = 16 << 20;  // Of one request (gRPC's receive limit).
   int64_t max_concurrent_streams = 128;  // SmoothClip + StreamFilter calls at once.
+  // A stream that neither sends a request nor takes a response for this long is cancelled.
+  absl::Duration idle_timeout = absl::Seconds(60);
 };
 
 }  // namespace smoothd::server

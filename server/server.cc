@@ -42,6 +42,13 @@ absl::StatusOr<std::unique_ptr<SmoothdServer>> SmoothdServer::Start(const Server
   const int threads = options.threads > 0
                           ? options.threads
                           : static_cast<int>(options.limits.max_concurrent_streams) + 16;
+  // Keepalive: the server pings an idle connection every 60 s (20 s to answer); a client may
+  // ping at most every 10 s without data, and is disconnected (GOAWAY too_many_pings) after two
+  // pings faster than that: keepalive abuse is refused.
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, 60'000);
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 20'000);
+  builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS, 10'000);
+  builder.AddChannelArgument(GRPC_ARG_HTTP2_MAX_PING_STRIKES, 2);
   grpc::ResourceQuota quota("smoothd");
   quota.SetMaxThreads(threads);
   builder.SetResourceQuota(quota);

@@ -57,16 +57,24 @@ grpc::Status SmoothdService::SmoothClip(
   StreamSlot slot(*this);
   if (!slot.held()) return finish(slot.status());
 
+  Watchdog::Watch watch(watchdog_, context);
   // Header, then chunks, until the client half-closes.
   v1::SmoothClipRequest request;
   while (stream->Read(&request)) {
+    watch.Progress();
     if (absl::Status s = session.OnRequest(request); !s.ok()) return finish(ToGrpcStatus(s));
   }
+  if (watch.timed_out()) return finish(IdleStatus());
   if (context->IsCancelled()) return finish(grpc::Status::CANCELLED);
   // Then the smoothed frames and the summary.
-  absl::Status s = session.Finish([&](const v1::SmoothClipResponse& response) {
-    return !context->IsCancelled() && stream->Write(response);
-  });
+  absl::Status s = session.Finish(
+      [&](const v1::SmoothClipResponse& response) {
+        const bool written = !context->IsCancelled() && stream->Write(response);
+        watch.Progress();
+        return written;
+      },
+      [&] { return context->IsCancelled(); });
+  if (watch.timed_out()) return finish(IdleStatus());
   return finish(ToGrpcStatus(s));
 }
 
@@ -86,17 +94,22 @@ grpc::Status SmoothdService::StreamFilter(
   StreamSlot slot(*this);
   if (!slot.held()) return finish(slot.status());
 
+  Watchdog::Watch watch(watchdog_, context);
   v1::StreamFilterRequest request;
   v1::StreamFilterResponse response;
   while (stream->Read(&request)) {
+    watch.Progress();
     bool answered = false;
     if (absl::Status s = session.OnRequest(request, response, answered); !s.ok()) {
       return finish(ToGrpcStatus(s));
     }
     if (answered && !stream->Write(response)) {
+      if (watch.timed_out()) return finish(IdleStatus());
       return finish(grpc::Status(grpc::StatusCode::CANCELLED, "client went away"));
     }
+    watch.Progress();
   }
+  if (watch.timed_out()) return finish(IdleStatus());
   if (context->IsCancelled()) return finish(grpc::Status::CANCELLED);
   absl::StatusOr<v1::StreamSummary> summary = session.Finish();
   if (!summary.ok()) return finish(ToGrpcStatus(summary.status()));
@@ -104,6 +117,13 @@ grpc::Status SmoothdService::StreamFilter(
   *last.mutable_summary() = *std::move(summary);
   stream->Write(last);
   return finish(grpc::Status::OK);
+}
+
+grpc::Status SmoothdService::IdleStatus() const {
+  return grpc::Status(grpc::StatusCode::CANCELLED,
+                      absl::StrFormat("idle for over %s: no request received and no response "
+                                      "taken (--idle_timeout)",
+                                      absl::FormatDuration(watchdog_.idle_timeout())));
 }
 
 grpc::Status SmoothdService::GetCapabilities(grpc::ServerContext* context,

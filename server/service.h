@@ -11,6 +11,7 @@
 
 #include "grpcpp/grpcpp.h"
 #include "server/limits.h"
+#include "server/watchdog.h"
 #include "smoothd/v1/smoothd.grpc.pb.h"
 
 namespace smoothd::server {
@@ -19,7 +20,8 @@ class SmoothdService final : public v1::Smoothd::Service {
  public:
   explicit SmoothdService(const ServerLimits& limits, bool log_rpcs = true,
                           std::vector<std::string> tokens = {})
-      : limits_(limits), log_rpcs_(log_rpcs), tokens_(std::move(tokens)) {}
+      : limits_(limits), log_rpcs_(log_rpcs), tokens_(std::move(tokens)),
+        watchdog_(limits.idle_timeout) {}
 
   grpc::Status SmoothClip(
       grpc::ServerContext* context,
@@ -39,10 +41,12 @@ class SmoothdService final : public v1::Smoothd::Service {
 
  private:
   class StreamSlot;  // Holds one of max_concurrent_streams while a call runs.
+  grpc::Status IdleStatus() const;  // What the log says of a call the watchdog ended.
 
   const ServerLimits limits_;
   const bool log_rpcs_;
   const std::vector<std::string> tokens_;  // Never logged.
+  Watchdog watchdog_;
   std::atomic<bool> draining_{false};
   std::atomic<int64_t> active_{0};
 };

@@ -32,6 +32,9 @@ ABSL_FLAG(absl::Duration, drain_timeout, absl::Seconds(30),
           "On SIGTERM or SIGINT: how long calls under way may take to finish before they are "
           "cancelled. Health turns NOT_SERVING and new calls are refused at once.");
 ABSL_FLAG(bool, log_rpcs, true, "One JSON line per RPC on stderr.");
+ABSL_FLAG(absl::Duration, idle_timeout, smoothd::server::ServerLimits{}.idle_timeout,
+          "A stream that neither sends a request nor takes a response for this long is "
+          "cancelled (0 = never).");
 ABSL_FLAG(std::string, tls_cert, "", "PEM certificate chain: serve TLS (with --tls_key); plaintext otherwise.");
 ABSL_FLAG(std::string, tls_key, "", "PEM private key of --tls_cert.");
 ABSL_FLAG(std::string, tls_client_ca, "",
@@ -70,6 +73,7 @@ int main(int argc, char** argv) {
   options.limits.max_message_bytes = absl::GetFlag(FLAGS_max_message_bytes);
   options.limits.max_concurrent_streams = absl::GetFlag(FLAGS_max_concurrent_streams);
   options.log_rpcs = absl::GetFlag(FLAGS_log_rpcs);
+  options.limits.idle_timeout = absl::GetFlag(FLAGS_idle_timeout);
   options.tls = {absl::GetFlag(FLAGS_tls_cert), absl::GetFlag(FLAGS_tls_key),
                  absl::GetFlag(FLAGS_tls_client_ca)};
   if (const std::string path = absl::GetFlag(FLAGS_auth_token_file); !path.empty()) {
@@ -92,8 +96,9 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  if (options.threads < 0 || drain < absl::ZeroDuration()) {
-    std::fprintf(stderr, "smoothd: --threads and --drain_timeout must be >= 0\n");
+  if (options.threads < 0 || drain < absl::ZeroDuration() ||
+      options.limits.idle_timeout < absl::ZeroDuration()) {
+    std::fprintf(stderr, "smoothd: --threads, --drain_timeout and --idle_timeout must be >= 0\n");
     return 2;
   }
 

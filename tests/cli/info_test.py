@@ -158,7 +158,8 @@ class CapabilitiesTest(CliTestCase):
 
     def test_json_reports_the_limits_given_to_smoothd_and_they_hold(self):
         server = harness.Smoothd(ctx.ARGS.smoothd, "--max_channels=61", "--max_clip_samples=500000",
-                                 "--max_message_bytes=4000000", "--max_concurrent_streams=7")
+                                 "--max_message_bytes=4000000", "--max_concurrent_streams=7",
+                                 "--idle_timeout=45s")
         try:
             result = smoothctl("capabilities", "--json", server=server.address)
             self.assertExit(result, 0)
@@ -167,7 +168,8 @@ class CapabilitiesTest(CliTestCase):
                              ["none", "moving_average", "bspline", "kalman"])
             limits = {k: int(v) for k, v in caps["limits"].items()}
             self.assertEqual(limits, {"max_clip_samples": 500000, "max_channels": 61,
-                                      "max_message_bytes": 4000000, "max_concurrent_streams": 7})
+                                      "max_message_bytes": 4000000, "max_concurrent_streams": 7,
+                                      "idle_timeout_seconds": 45})
             filters = {f["name"]: f for f in caps["filters"]}
             self.assertFalse(filters["bspline"]["streaming"])
             kalman = {p["name"]: p for p in filters["kalman"]["parameters"]}

@@ -465,7 +465,8 @@ TEST(SmoothdFlagsTest, BadFlagValuesExitNonZeroNamingTheFlag) {
            {"--max_channels=0", "--max_channels = 0: must be > 0"},
            {"--max_concurrent_streams=-3", "--max_concurrent_streams = -3: must be > 0"},
            {"--max_channels=many", "max_channels"},
-           {"--drain_timeout=-1s", "--drain_timeout must be >= 0"},
+           {"--drain_timeout=-1s", "--drain_timeout and --idle_timeout must be >= 0"},
+           {"--idle_timeout=-5s", "--drain_timeout and --idle_timeout must be >= 0"},
            {"--listen=nowhere", "expected host:port"}}) {
     RunResult run = RunToCompletion(SMOOTHD_BINARY, {c.flag}, kExitTimeout);
     ASSERT_TRUE(run.exit_code.has_value()) << c.flag << ": did not exit; output:\n" << run.output;

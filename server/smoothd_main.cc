@@ -1,6 +1,7 @@
 // smoothd: the motion-capture smoothing service.
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <iostream>
 #include <string>
@@ -126,5 +127,10 @@ int main(int argc, char** argv) {
                         (*server)->service().active_streams(), absl::ToDoubleSeconds(drain)));
   });
   smoothd::server::LogEvent("stopped");
-  return 0;
+  // Every call has ended and the port is closed: nothing is left to flush. Leave now, rather
+  // than through gRPC's library shutdown, which after large calls was seen to wait ~10 s for
+  // its internal deadline (tests/reliability/sigterm_under_load_test.cc) and would spend a
+  // container's grace period.
+  std::fflush(nullptr);
+  std::_Exit(0);
 }

@@ -5,6 +5,8 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <fstream>
 #include <memory>
 #include <optional>
 #include <string>
@@ -444,6 +446,34 @@ TEST_F(SmoothdBinaryTest, AnOpenHealthWatchDoesNotHoldTheDrain) {
       << "still running 5 s after SIGTERM with only a health Watch open; stderr:\n" << Stderr();
   watch_context.TryCancel();
   watch->Finish();
+}
+
+TEST_F(SmoothdBinaryTest, TokensNeverAppearInTheLog) {
+  // A token file with two tokens; calls with the right one, a wrong one and none. The log
+  // names the outcome (OK, UNAUTHENTICATED) but never a token, given or configured.
+  const std::string path = testing::TempDir() + "/smoothd-e2e-tokens";
+  std::ofstream(path) << "right-token-7Hq2\nother-token-Zx9\n";
+  ASSERT_NO_FATAL_FAILURE(StartServer({"--auth_token_file=" + path}));
+  int code[3];
+  int i = 0;
+  for (const char* given : {"Bearer right-token-7Hq2", "Bearer wrong-token-Pk4", ""}) {
+    grpc::ClientContext context;
+    SetDeadline(context, 10s);
+    if (*given != '\0') context.AddMetadata("authorization", given);
+    v1::Capabilities caps;
+    code[i++] = stub_->GetCapabilities(&context, v1::GetCapabilitiesRequest(), &caps).error_code();
+  }
+  EXPECT_EQ(code[0], grpc::StatusCode::OK);
+  EXPECT_EQ(code[1], grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_EQ(code[2], grpc::StatusCode::UNAUTHENTICATED);
+  server_->Signal(SIGTERM);
+  EXPECT_EQ(server_->WaitForExit(kExitTimeout), std::optional<int>(0));
+  const std::string log = Stderr();
+  EXPECT_NE(log.find("UNAUTHENTICATED"), std::string::npos) << log;
+  for (const char* secret : {"right-token-7Hq2", "other-token-Zx9", "wrong-token-Pk4"}) {
+    EXPECT_EQ(log.find(secret), std::string::npos) << secret << " in:\n" << log;
+  }
+  std::remove(path.c_str());
 }
 
 TEST(SmoothdFlagsTest, HelpExitsZeroAndDocumentsEveryFlag) {

@@ -24,10 +24,10 @@ COPY . .
 RUN cmake -S . -B /build -DCMAKE_BUILD_TYPE=Release -DSMOOTHD_BUILD_TESTS=ON \
  && cmake --build /build -j "$(nproc)"
 # The tests that need nothing but this tree and loopback. Excluded: the shared data set
-# (../shared is outside the build context) and the tests driven by Python (the Python client,
-# smoothctl end to end, the scipy comparison: no Python here), and the reliability suite
-# (label "reliability": a minute of soak and faults against the binary, run by scripts/test). Any other
-# test that wants shared data skips itself, since CI is unset and SMOOTHD_SHARED names nothing.
+# (../shared is outside the build context), the tests driven by Python (the Python client,
+# smoothctl end to end, the scipy comparison: no Python here) and the reliability suite (label
+# "reliability": a minute of soak and faults, run by scripts/test). Any other test that wants
+# shared data skips itself, since CI is unset and SMOOTHD_SHARED names nothing.
 ARG CTEST_EXCLUDE="python_client|smoothctl_cli|compare_scipy|PaperClip|PaperChannel|RoundTripTest[.]|Cmu0101|SyntheticSinusoidal|OneEuroReference|Shared"
 RUN cd /build \
  && env -u CI SMOOTHD_SHARED=/nonexistent \

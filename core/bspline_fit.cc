@@ -54,9 +54,9 @@ absl::Status ValidateBSplineParams(const BSplineParams& params) {
         absl::StrFormat("bspline.control_points = %d is below degree + 1 = %d",
                         params.control_points, params.degree + 1));
   }
-  if (!std::isfinite(params.gap_penalty) || params.gap_penalty <= 0.0) {
+  if (!(params.gap_penalty >= 1e-12 && params.gap_penalty <= 1.0)) {
     return absl::InvalidArgumentError(absl::StrFormat(
-        "bspline.gap_penalty = %g: must be a finite number > 0", params.gap_penalty));
+        "bspline.gap_penalty = %g: must be between 1e-12 and 1", params.gap_penalty));
   }
   return absl::OkStatus();
 }
@@ -119,9 +119,9 @@ absl::Status BSplineAccumulator::AddFrames(absl::Span<const double> chunk) {
     const int64_t span = knots_.Span(t);
     knots_.Basis(span, t, b.data());
     const int64_t first = span - p;
-    AddOuter(gram_, p, first, b.data(), +1.0);
     double* rhs = rhs_.data() + first * width;  // Row first + a is rhs + a * width.
     if (complete) {
+      AddOuter(gram_, p, first, b.data(), +1.0);
       // The hot loop: p + 1 rows of the right-hand sides and the sums of squares, every
       // channel, contiguous.
       for (int a = 0; a <= p; ++a) {
@@ -132,6 +132,7 @@ absl::Status BSplineAccumulator::AddFrames(absl::Span<const double> chunk) {
       for (int64_t c = 0; c < width; ++c) sum_squares[c] += y[c] * y[c];
       continue;
     }
+    incomplete_frames_.push_back(frame);
     for (int64_t c = 0; c < width; ++c) {
       if (std::isnan(y[c])) {
         std::vector<Gap>& gaps = gaps_[static_cast<size_t>(c)];
@@ -183,21 +184,28 @@ absl::StatusOr<BSplineFit> BSplineAccumulator::Solve() const {
   std::array<double, kMaxBSplineDegree + 1> b{};
   std::vector<double> gathered;
   for (const auto& [gaps, members] : groups) {
+    // The complete frames, plus the incomplete ones where this pattern has a sample (the
+    // gaps and the incomplete frames are both in frame order: one merge walk).
     std::vector<double> band = gram_;
-    for (const Gap& gap : gaps) {  // The missing frames leave the normal matrix.
-      for (int64_t f = gap.first; f < gap.first + gap.count; ++f) {
-        const double t = FrameTime(f, frame_rate_);
-        const int64_t span = knots_.Span(t);
-        knots_.Basis(span, t, b.data());
-        AddOuter(band, p, span - p, b.data(), -1.0);
-      }
+    auto gap = gaps.begin();
+    for (int64_t f : incomplete_frames_) {
+      while (gap != gaps.end() && gap->first + gap->count <= f) ++gap;
+      if (gap != gaps.end() && gap->first <= f) continue;  // Missing here.
+      const double t = FrameTime(f, frame_rate_);
+      const int64_t span = knots_.Span(t);
+      knots_.Basis(span, t, b.data());
+      AddOuter(band, p, span - p, b.data(), +1.0);
     }
-    double max_diagonal = 0.0;
+    double max_diagonal = 0.0, min_diagonal = INFINITY;
     for (int64_t i = 0; i < m; ++i) {
       max_diagonal = std::max(max_diagonal, band[static_cast<size_t>(i * (p + 1))]);
+      min_diagonal = std::min(min_diagonal, band[static_cast<size_t>(i * (p + 1))]);
     }
     const double floor = BSplineParams::kSingularPivot * max_diagonal;
-    std::optional<BandLdlt> solver = BandLdlt::Factor(band, m, p, floor);
+    std::optional<BandLdlt> solver;
+    if (min_diagonal >= BSplineParams::kWeakSupport * max_diagonal) {
+      solver = BandLdlt::Factor(band, m, p, floor);
+    }
     const bool regularized = !solver.has_value();
     if (regularized) {
       const double lambda = params_.gap_penalty * max_diagonal;

@@ -8,7 +8,8 @@
 // factorization.
 //
 // Gaps: where they leave a knot span with too little data the normal matrix is singular (or
-// numerically so: a pivot below kSingularPivot of the largest diagonal entry). The fit then adds
+// numerically so: a pivot below kSingularPivot of the largest diagonal entry, or a basis
+// function with a data weight below kWeakSupport of the largest). The fit then adds
 // a second-difference penalty lambda |D2 P|^2 (Eilers & Marx's P-spline), lambda =
 // gap_penalty x the largest diagonal entry, which fills the gap with the smoothest curve that
 // joins the data on either side, and reports that it did.
@@ -36,6 +37,10 @@ struct BSplineParams {
   double gap_penalty = 1e-6;
 
   static constexpr double kSingularPivot = 1e-10;
+  // A basis function whose data weight sum_j B_j^2 is below this fraction of the largest is
+  // barely supported (a gap at a clamped end leaves the first one a few percent of one sample):
+  // its coefficient would come from rounding, so the gap penalty is used then too.
+  static constexpr double kWeakSupport = 1e-4;
 };
 
 // Checks the degree (1..7), control_points >= degree + 1 and the gap penalty (finite, > 0).
@@ -86,8 +91,12 @@ class BSplineAccumulator {
   int64_t channels_;
   double frame_rate_;
   int64_t next_frame_ = 0;
-  // Lower band of sum_j B_j B_j^T over every frame: gram_[i * (p + 1) + d] = G(i + d, i).
+  // Lower band of sum_j B_j B_j^T over the frames where every channel is valid:
+  // gram_[i * (p + 1) + d] = G(i + d, i). A frame with a missing sample is only listed, and
+  // added at Solve() to the patterns it is valid for: no pattern's matrix is made by
+  // subtracting from a larger one, whose rounding the fill of a gap would inherit.
   std::vector<double> gram_;
+  std::vector<int64_t> incomplete_frames_;  // Frames with a missing sample, ascending.
   FrameMatrix rhs_;  // m x c: sum_j B_j y_j over the valid samples of each channel.
   std::vector<std::vector<Gap>> gaps_;  // Per channel, in frame order.
   std::vector<double> sum_squares_;     // sum y^2 over the valid samples, per channel.

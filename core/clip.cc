@@ -16,9 +16,10 @@ absl::Status ValidateClipShape(int64_t frames, int64_t channels, double frame_ra
     return absl::InvalidArgumentError(
         absl::StrFormat("clip.channels = %d: a clip needs at least one channel", channels));
   }
-  if (!std::isfinite(frame_rate) || frame_rate <= 0.0) {
+  if (!(frame_rate >= kMinFrameRate && frame_rate <= kMaxFrameRate)) {
     return absl::InvalidArgumentError(absl::StrFormat(
-        "clip.frame_rate = %g: must be a finite number of frames per second > 0", frame_rate));
+        "clip.frame_rate = %g: must be between %g and %g frames per second", frame_rate,
+        kMinFrameRate, kMaxFrameRate));
   }
   return absl::OkStatus();
 }

@@ -44,6 +44,11 @@ struct ClipView {
 // every channel with at least one valid (non-NaN) sample. Messages name the field.
 absl::Status ValidateClip(const ClipView& clip);
 
+// Frame rates a clip may have: wide around mocap's 30 Hz to 10 kHz, and narrow enough that a
+// clip's duration and a frame's time stay far from overflow and underflow.
+constexpr double kMinFrameRate = 1e-3;
+constexpr double kMaxFrameRate = 1e7;
+
 // The shape part of ValidateClip: frames >= 1, channels >= 1, a finite frame rate > 0.
 absl::Status ValidateClipShape(int64_t frames, int64_t channels, double frame_rate);
 

@@ -9,16 +9,20 @@
 namespace smoothd {
 namespace {
 
+// Errors and noises are variances in squared signal units; past 1e100 the estimate error
+// would overflow (found by fuzz_core_fits: q = 1.8e308 made every output NaN).
+constexpr double kMaxVariance = 1e100;
+
 absl::Status CheckPositive(const char* field, double v) {
-  if (std::isfinite(v) && v > 0.0) return absl::OkStatus();
+  if (v > 0.0 && v <= kMaxVariance) return absl::OkStatus();
   return absl::InvalidArgumentError(
-      absl::StrFormat("kalman.%s = %g: must be a finite number > 0", field, v));
+      absl::StrFormat("kalman.%s = %g: must be > 0 and <= 1e100", field, v));
 }
 
 absl::Status CheckNonNegative(const char* field, double v) {
-  if (std::isfinite(v) && v >= 0.0) return absl::OkStatus();
+  if (v >= 0.0 && v <= kMaxVariance) return absl::OkStatus();
   return absl::InvalidArgumentError(
-      absl::StrFormat("kalman.%s = %g: must be a finite number >= 0", field, v));
+      absl::StrFormat("kalman.%s = %g: must be >= 0 and <= 1e100", field, v));
 }
 
 }  // namespace

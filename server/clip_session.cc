@@ -69,10 +69,10 @@ absl::Status ClipSession::OnRequest(const v1::SmoothClipRequest& request) {
 }
 
 absl::Status ClipSession::OnHeader(const v1::ClipHeader& header) {
-  if (!std::isfinite(header.frame_rate()) || header.frame_rate() <= 0.0) {
+  if (!(header.frame_rate() >= kMinFrameRate && header.frame_rate() <= kMaxFrameRate)) {
     return absl::InvalidArgumentError(absl::StrFormat(
-        "header.frame_rate = %g: must be a finite number of frames per second > 0",
-        header.frame_rate()));
+        "header.frame_rate = %g: must be between %g and %g frames per second",
+        header.frame_rate(), kMinFrameRate, kMaxFrameRate));
   }
   if (header.frame_count() < 0) {
     return absl::InvalidArgumentError(absl::StrFormat(

@@ -202,6 +202,21 @@ TEST(BSplineFitTest, LongGapIsFilledSmoothlyWithTheGapPenalty) {
   EXPECT_LT(max_second, 1e-3);
 }
 
+TEST(BSplineFitTest, AGapAtAClampedEndOfAFineFitIsFilledNotExtrapolatedFromRounding) {
+  // Found by fuzz_core_fits: a constant with only frame 0 missing, degree 5, m close to n. The
+  // first basis function then has a few percent of one sample's weight; before the weak-support
+  // rule its coefficient came from rounding (frame 0 filled with -441.96 for 999979). Identity:
+  // a constant is reproduced.
+  for (int64_t m : {231, 288}) {
+    FrameMatrix clip = FrameMatrix::Constant(342, 1, 999979.0);
+    clip(0, 0) = NAN;
+    const BSplineFit fit = Fit(clip, 5, m);
+    EXPECT_TRUE(fit.regularized[0]) << m;
+    const FrameMatrix out = fit.curve.EvaluateFrames(0, 342, kRate);
+    EXPECT_LT((out.array() - 999979.0).abs().maxCoeff(), 1e-9 * 999979.0) << m;
+  }
+}
+
 TEST(BSplineFitTest, OneHourClipWithFortyThousandControlPointsFits) {
   // 432,000 frames (1 h at 120 Hz), m = 40,000: the band solver needs O(m p) memory, where a
   // dense m x m normal matrix would take 12.8 GB. A 0.2 Hz sine (h = 10.8 frames a span) is
@@ -255,7 +270,7 @@ TEST(BSplineFitTest, InvalidParametersAndInputsNameTheField) {
             "bspline.control_points = 11 exceeds the clip's 10 frames: the fit needs at least one "
             "sample per control point (control_points = frames interpolates)");
   EXPECT_EQ(FitBSpline(view, {3, 5, 0.0}).status().message(),
-            "bspline.gap_penalty = 0: must be a finite number > 0");
+            "bspline.gap_penalty = 0: must be between 1e-12 and 1");
   FrameMatrix gapped = clip;
   for (int f = 0; f < 6; ++f) gapped(f, 0) = NAN;
   EXPECT_EQ(FitBSpline(ClipView::Of(gapped, kRate), {3, 5}).status().message(),

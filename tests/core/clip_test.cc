@@ -35,9 +35,9 @@ TEST(ClipTest, InvalidClipsNameTheFieldAndReason) {
   EXPECT_EQ(ValidateClip(ClipView{five, 2, 3, 120}).message(),
             "clip.samples has 5 values, expected frames x channels = 2 x 3 = 6");
   EXPECT_EQ(ValidateClip(ClipView{five, 5, 1, 0}).message(),
-            "clip.frame_rate = 0: must be a finite number of frames per second > 0");
+            "clip.frame_rate = 0: must be between 0.001 and 1e+07 frames per second");
   EXPECT_EQ(ValidateClip(ClipView{five, 5, 1, NAN}).message(),
-            "clip.frame_rate = nan: must be a finite number of frames per second > 0");
+            "clip.frame_rate = nan: must be between 0.001 and 1e+07 frames per second");
   const std::vector<double> inf = {1, 2, INFINITY, 4};
   EXPECT_EQ(ValidateClip(ClipView{inf, 2, 2, 120}).message(),
             "clip sample at frame 1, channel 0 is +Inf: samples must be finite (NaN marks a "

@@ -153,23 +153,23 @@ TEST(KalmanTest, InvalidParametersNameTheField) {
   KalmanParams p;
   p.measurement_error = 0;
   EXPECT_EQ(ScalarKalman::Create(p).status().message(),
-            "kalman.measurement_error = 0: must be a finite number > 0");
+            "kalman.measurement_error = 0: must be > 0 and <= 1e100");
   p = {};
   p.measurement_error = NAN;
   EXPECT_EQ(ScalarKalman::Create(p).status().message(),
-            "kalman.measurement_error = nan: must be a finite number > 0");
+            "kalman.measurement_error = nan: must be > 0 and <= 1e100");
   p = {};
   p.initial_estimate_error = -1;
   EXPECT_EQ(ScalarKalman::Create(p).status().message(),
-            "kalman.initial_estimate_error = -1: must be a finite number > 0");
+            "kalman.initial_estimate_error = -1: must be > 0 and <= 1e100");
   p = {};
   p.process_noise = -1e-3;
   EXPECT_EQ(ScalarKalman::Create(p).status().message(),
-            "kalman.process_noise = -0.001: must be a finite number >= 0");
+            "kalman.process_noise = -0.001: must be >= 0 and <= 1e100");
   p = {};
   p.adaptive_process_noise = INFINITY;
   EXPECT_EQ(ScalarKalman::Create(p).status().message(),
-            "kalman.adaptive_process_noise = inf: must be a finite number >= 0");
+            "kalman.adaptive_process_noise = inf: must be >= 0 and <= 1e100");
   p = {};
   p.initial_estimate = NAN;
   EXPECT_EQ(ScalarKalman::Create(p).status().message(),

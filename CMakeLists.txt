@@ -14,6 +14,15 @@ option(SMOOTHD_BUILD_BENCH "Build the benchmarks" ON)
 
 add_compile_options(-Wall -Wextra)
 
+# ASan + UBSan over everything built here (scripts/lib/sanitize.sh: build-asan, the unit tests).
+option(SMOOTHD_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(SMOOTHD_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+                   -fno-sanitize-recover=undefined)
+endif()
+
 # Debian's packages only; nothing is fetched at configure time.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(absl CONFIG REQUIRED)
@@ -33,4 +42,10 @@ endif()
 if(SMOOTHD_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
+endif()
+
+# libFuzzer targets (tests/fuzz, scripts/fuzz): clang only, in a build of their own.
+option(SMOOTHD_FUZZ "Build libFuzzer targets (clang)" OFF)
+if(SMOOTHD_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

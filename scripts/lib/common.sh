@@ -10,7 +10,7 @@ SMOOTHD_PACKAGES=(
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto
   libeigen3-dev libabsl-dev libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-numpy python3-scipy python3-grpcio python3-protobuf
-  chromium openssl
+  chromium openssl clang-14 libclang-rt-14-dev
 )
 
 smoothd_log() { printf 'smoothd: %s\n' "$*" >&2; }

@@ -1,0 +1,139 @@
+#!/usr/bin/python3
+"""Writes the binary seeds of tests/fuzz/corpus/ (the text seeds are hand-written files).
+
+fuzz_clip_session and fuzz_stream_session read length-delimited requests (a varint length,
+then a serialized message); fuzz_core_fits reads raw bytes through FuzzedDataProvider, so its
+seeds are just bytes of a few lengths. The stubs are generated from the proto into a temporary
+folder with Debian's protoc and python3-protobuf (the system interpreter, as the tests use):
+
+    tests/fuzz/make_seeds.py          # rewrites the binary seeds in place
+"""
+import math
+import os
+import random
+import subprocess
+import sys
+import tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+
+
+def stubs():
+    out = tempfile.mkdtemp(prefix="smoothd-seeds-")
+    subprocess.run(["protoc", "-I", os.path.join(ROOT, "proto"), "--python_out", out,
+                    "smoothd/v1/smoothd.proto"], check=True)
+    sys.path.insert(0, out)
+    from smoothd.v1 import smoothd_pb2
+    return smoothd_pb2
+
+
+def varint(n):
+    out = bytearray()
+    while True:
+        byte = n & 0x7F
+        n >>= 7
+        out.append(byte | (0x80 if n else 0))
+        if not n:
+            return bytes(out)
+
+
+def delimited(messages):
+    return b"".join(varint(len(m)) + m for m in (msg.SerializeToString() for msg in messages))
+
+
+def write(target, name, data):
+    folder = os.path.join(HERE, "corpus", target)
+    os.makedirs(folder, exist_ok=True)
+    with open(os.path.join(folder, name), "wb") as f:
+        f.write(data)
+
+
+def sine(frames, channels, missing=()):
+    out = []
+    for f in range(frames):
+        for c in range(channels):
+            out.append(math.nan if (f, c) in missing else
+                       math.sin(2 * math.pi * f / 60 + c) + 0.01 * ((f * 7 + c) % 5))
+    return out
+
+
+def clip_seeds(pb):
+    P, R, D = pb.CHANNEL_KIND_POSITION, pb.CHANNEL_KIND_ROTATION_DEGREES, pb.CHANNEL_KIND_OTHER
+    chans = [pb.Channel(name="root.TX", kind=P), pb.Channel(name="root.RZ", kind=R),
+             pb.Channel(name="lfemur.rx", kind=R)]
+
+    def clip(filt, frames=40, declared=True, chunk=16, overrides=(), missing=(), **header):
+        samples = sine(frames, len(chans), missing)
+        reqs = [pb.SmoothClipRequest(header=pb.ClipHeader(
+            channels=chans, frame_rate=120, frame_count=frames if declared else 0, filter=filt,
+            overrides=list(overrides), **header))]
+        step = chunk * len(chans)
+        for k in range(0, len(samples), step):
+            reqs.append(pb.SmoothClipRequest(frames=pb.FrameChunk(samples=samples[k:k + step])))
+        return reqs
+
+    bspline = pb.FilterSpec(bspline=pb.BSpline(control_points=8, derivatives=2))
+    seeds = {
+        "bspline_declared": clip(bspline),
+        "bspline_buffered_gaps": clip(pb.FilterSpec(bspline=pb.BSpline(
+            degree=3, control_points_per_second=20, derivatives=1)), declared=False,
+            missing={(f, 1) for f in range(10, 25)}),
+        "moving_average_paper": clip(pb.FilterSpec(moving_average=pb.MovingAverage(
+            window=5, type=pb.WINDOW_TYPE_CENTERED, convention=pb.CONVENTION_PAPER)),
+            response_chunk_frames=7),
+        "kalman_overrides": clip(pb.FilterSpec(kalman=pb.Kalman(measurement_error=0.005)),
+            overrides=[pb.ChannelOverride(kind=P, filter=pb.FilterSpec(none=pb.NoFilter())),
+                       pb.ChannelOverride(channels=["root.RZ"], filter=bspline)],
+            review_max_pct_sm1=10),
+        "none_one_frame": clip(pb.FilterSpec(none=pb.NoFilter()), frames=1),
+    }
+    for name, reqs in seeds.items():
+        write("fuzz_clip_session", name, b"\x00" + delimited(reqs))
+    # A client that goes away after two responses.
+    write("fuzz_clip_session", "hang_up", b"\x02" + delimited(clip(bspline, chunk=40,
+                                                                  response_chunk_frames=10)))
+
+
+def stream_seeds(pb):
+    chans = [pb.Channel(name="Hips.Xposition", kind=pb.CHANNEL_KIND_POSITION),
+             pb.Channel(name="Hips.Zrotation", kind=pb.CHANNEL_KIND_ROTATION_DEGREES)]
+
+    def stream(filt, frames=20, per_request=1, overrides=(), missing=()):
+        samples = sine(frames, len(chans), missing)
+        reqs = [pb.StreamFilterRequest(config=pb.StreamConfig(
+            channels=chans, frame_rate=120, filter=filt, overrides=list(overrides)))]
+        step = per_request * len(chans)
+        for seq, k in enumerate(range(0, len(samples), step)):
+            reqs.append(pb.StreamFilterRequest(frames=pb.StreamFrames(
+                sequence=seq, timestamp=seq / 120, samples=samples[k:k + step])))
+        return reqs
+
+    seeds = {
+        "kalman": stream(pb.FilterSpec(kalman=pb.Kalman(process_noise=1e-3,
+                                                        adaptive_process_noise=0.1))),
+        "trailing_average_batches": stream(pb.FilterSpec(moving_average=pb.MovingAverage(
+            window=3, type=pb.WINDOW_TYPE_TRAILING)), per_request=4,
+            missing={(3, 0), (4, 0)}),
+        "none_with_override": stream(pb.FilterSpec(none=pb.NoFilter()), overrides=[
+            pb.ChannelOverride(channels=["Hips.Zrotation"],
+                               filter=pb.FilterSpec(kalman=pb.Kalman()))]),
+    }
+    for name, reqs in seeds.items():
+        write("fuzz_stream_session", name, delimited(reqs))
+
+
+def core_seeds():
+    rng = random.Random(20261214)
+    for which in range(3):  # The last byte picks the function (FuzzedDataProvider reads
+        for size in (64, 512, 4096):  # integers from the end).
+            data = bytearray(rng.getrandbits(8) for _ in range(size))
+            data[-1] = which
+            write("fuzz_core_fits", f"f{which}_{size}", bytes(data))
+
+
+if __name__ == "__main__":
+    pb = stubs()
+    clip_seeds(pb)
+    stream_seeds(pb)
+    core_seeds()

@@ -100,6 +100,10 @@ absl::StatusOr<MocapClip> ReadCsv(const std::string& path, double frame_rate_wit
   for (size_t c = has_time ? 1 : 0; c < header.size(); ++c) {
     const absl::string_view name = Unquote(header[c]);
     if (name.empty()) return LineError(*file, 0, absl::StrCat("column ", c + 1, " has no name"));
+    if (name.find_first_of("\r\n") != absl::string_view::npos) {
+      // A bare carriage return inside a cell: a name no CSV writer could give back.
+      return LineError(*file, 0, absl::StrCat("column ", c + 1, " has a carriage return in its name"));
+    }
     if (!names.insert(std::string(name)).second)
       return LineError(*file, 0, absl::StrCat("column '", name, "' appears twice"));
     clip.channels.push_back({std::string(name), ChannelKindFromName(name)});
@@ -187,7 +191,11 @@ absl::Status WriteCsv(const MocapClip& clip, const std::string& path) {
                                                        clip.channels[c].name, "' is ", v,
                                                        ", which CSV cannot hold"));
       }
-      if (!std::isnan(v)) AppendNumber(out, v);  // NaN: an empty cell, read back as missing.
+      if (!std::isnan(v)) {
+        AppendNumber(out, v);
+      } else if (width == 1 && time_column.empty()) {
+        out += "nan";  // A one-cell row left empty would be a blank line, not a row.
+      }  // Else NaN is an empty cell, read back as missing.
     }
     out += eol;
   }

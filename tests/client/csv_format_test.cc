@@ -69,6 +69,30 @@ TEST(CsvFormatTest, EmptyCellsAndNanAreMissingSamples) {
   EXPECT_EQ(clip.samples[5], 3.0);  // Cells are trimmed.
 }
 
+TEST(CsvFormatTest, AOneColumnClipEndingInAMissingSampleRoundTrips) {
+  // Found by fuzz_csv_reader: the missing last sample was written as an empty last line, which
+  // reads back as no row. It is written "nan" now: the same 3 frames come back.
+  ScratchDir dir;
+  const MocapClip clip = ReadOk(dir.Write("one.csv", "x\n1\n2\n\n"));
+  ASSERT_EQ(clip.frames, 3);
+  ASSERT_TRUE(std::isnan(clip.samples[2]));
+  ASSERT_TRUE(WriteClip(clip, dir.File("out.csv")).ok());
+  const MocapClip again = ReadOk(dir.File("out.csv"));
+  EXPECT_EQ(again.frames, 3);
+  EXPECT_EQ(again.samples[0], 1.0);
+  EXPECT_EQ(again.samples[1], 2.0);
+  EXPECT_TRUE(std::isnan(again.samples[2]));
+}
+
+TEST(CsvFormatTest, ACarriageReturnInAChannelNameIsRefusedOnReading) {
+  // Found by fuzz_csv_reader: "a\rb" read as a name the writer then refused to write back.
+  ScratchDir dir;
+  const std::string path = dir.Write("cr.csv", "a\rb,c\n1,2\n");
+  absl::StatusOr<MocapClip> clip = ReadClip(path);
+  ASSERT_FALSE(clip.ok());
+  EXPECT_TRUE(Contains(clip.status().message(), "column 1 has a carriage return in its name"));
+}
+
 TEST(CsvFormatTest, KindFollowsTheName) {
   EXPECT_EQ(ChannelKindFromName("Hips.Zrotation"), v1::CHANNEL_KIND_ROTATION_DEGREES);
   EXPECT_EQ(ChannelKindFromName("root.RZ"), v1::CHANNEL_KIND_ROTATION_DEGREES);

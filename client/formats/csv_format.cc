@@ -84,7 +84,11 @@ absl::StatusOr<MocapClip> ReadCsv(const std::string& path, double frame_rate_wit
   if (lines.empty() || absl::StripAsciiWhitespace(lines[0]).empty()) {
     return LineError(*file, 0, "expected a header row of channel names, the file is empty");
   }
-  const std::vector<absl::string_view> header = SplitCells(lines[0]);
+  std::vector<absl::string_view> header = SplitCells(lines[0]);
+  // A byte-order mark behind leading blanks (the file's own one is gone already) is not part of
+  // the first name: kept, the written file would start with it and be read differently
+  // (found by fuzz_csv_reader).
+  if (header[0].substr(0, 3) == "\xEF\xBB\xBF") header[0].remove_prefix(3);
   // Trailing blank lines are an editor's, not rows; a one-column file's blank line is a gap.
   while (header.size() > 1 && lines.size() > 1 && absl::StripAsciiWhitespace(lines.back()).empty())
     lines.pop_back();

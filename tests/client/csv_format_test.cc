@@ -93,6 +93,16 @@ TEST(CsvFormatTest, ACarriageReturnInAChannelNameIsRefusedOnReading) {
   EXPECT_TRUE(Contains(clip.status().message(), "column 1 has a carriage return in its name"));
 }
 
+TEST(CsvFormatTest, AByteOrderMarkBehindBlanksIsNotPartOfTheFirstName) {
+  // Found by fuzz_csv_reader: "\t\t<BOM>time,..." read "<BOM>time" as a channel; written back,
+  // the file started with the BOM and read as a time column. Now both reads agree.
+  ScratchDir dir;
+  const MocapClip clip = ReadOk(dir.Write("bom.csv", "\t\t\xEF\xBB\xBFtime,x\n0,1\n0.5,2\n"));
+  EXPECT_EQ(clip.channels.size(), 1u);
+  EXPECT_EQ(clip.channels[0].name, "x");
+  EXPECT_EQ(clip.frame_rate, 2.0);
+}
+
 TEST(CsvFormatTest, KindFollowsTheName) {
   EXPECT_EQ(ChannelKindFromName("Hips.Zrotation"), v1::CHANNEL_KIND_ROTATION_DEGREES);
   EXPECT_EQ(ChannelKindFromName("root.RZ"), v1::CHANNEL_KIND_ROTATION_DEGREES);

@@ -1,5 +1,7 @@
 #include "server/service.h"
 
+#include <chrono>
+
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
 #include "server/auth.h"
@@ -10,6 +12,17 @@
 #include "server/stream_session.h"
 
 namespace smoothd::server {
+
+namespace {
+
+// Read() returns false both when the client half-closes and when the call ends under it; the
+// call has ended if it was cancelled or its deadline has passed (the cancellation can lag the
+// failed Read by a moment).
+bool Ended(const grpc::ServerContext& context) {
+  return context.IsCancelled() || std::chrono::system_clock::now() >= context.deadline();
+}
+
+}  // namespace
 
 class SmoothdService::StreamSlot {
  public:
@@ -65,7 +78,7 @@ grpc::Status SmoothdService::SmoothClip(
     if (absl::Status s = session.OnRequest(request); !s.ok()) return finish(ToGrpcStatus(s));
   }
   if (watch.timed_out()) return finish(IdleStatus());
-  if (context->IsCancelled()) return finish(grpc::Status::CANCELLED);
+  if (Ended(*context)) return finish(grpc::Status::CANCELLED);
   // Then the smoothed frames and the summary.
   absl::Status s = session.Finish(
       [&](const v1::SmoothClipResponse& response) {
@@ -110,7 +123,7 @@ grpc::Status SmoothdService::StreamFilter(
     watch.Progress();
   }
   if (watch.timed_out()) return finish(IdleStatus());
-  if (context->IsCancelled()) return finish(grpc::Status::CANCELLED);
+  if (Ended(*context)) return finish(grpc::Status::CANCELLED);
   absl::StatusOr<v1::StreamSummary> summary = session.Finish();
   if (!summary.ok()) return finish(ToGrpcStatus(summary.status()));
   v1::StreamFilterResponse last;

@@ -51,7 +51,8 @@ using File = std::unique_ptr<std::FILE, FileCloser>;
 
 absl::StatusOr<RawClip> ReadRawClip(const std::string& path) {
   File file(std::fopen(path.c_str(), "rb"));
-  if (!file) return absl::NotFoundError(absl::StrFormat("%s: cannot open: %s", path, std::strerror(errno)));
+  if (!file)
+    return absl::NotFoundError(absl::StrFormat("%s: cannot open: %s", path, std::strerror(errno)));
   RawClip clip;
   if (std::fread(&clip.frames, sizeof(int64_t), 1, file.get()) != 1 ||
       std::fread(&clip.channels, sizeof(int64_t), 1, file.get()) != 1 ||
@@ -77,7 +78,9 @@ absl::StatusOr<RawClip> ReadRawClip(const std::string& path) {
 
 absl::Status WriteRawClip(const std::string& path, const FrameMatrix& out, double frame_rate) {
   File file(std::fopen(path.c_str(), "wb"));
-  if (!file) return absl::NotFoundError(absl::StrFormat("%s: cannot create: %s", path, std::strerror(errno)));
+  if (!file)
+    return absl::NotFoundError(
+        absl::StrFormat("%s: cannot create: %s", path, std::strerror(errno)));
   const int64_t header[2] = {out.rows(), out.cols()};
   const size_t count = static_cast<size_t>(out.size());
   if (std::fwrite(header, sizeof(int64_t), 2, file.get()) != 2 ||
@@ -209,11 +212,10 @@ int Run(int argc, char** argv) {
       "\"min_ms\": %.6f, \"fit_median_ms\": %.6f, \"evaluate_median_ms\": %.6f, "
       "\"cpu_median_ms\": %.6f, \"ns_per_sample\": %.4f, \"peak_rss_bytes\": %d, "
       "\"input_bytes\": %d, \"output_bytes\": %d, \"times_ms\": %s, \"cpu_times_ms\": %s}\n",
-      clip->frames, clip->channels, samples, clip->frame_rate, params.degree,
-      params.control_points, repeat, median_ms, *std::min_element(total_ms.begin(), total_ms.end()),
-      Median(fit_ms), Median(evaluate_ms), Median(cpu_ms),
-      median_ms * 1e6 / static_cast<double>(samples), peak_rss, samples * 8,
-      static_cast<int64_t>(out.size()) * 8, JsonList(total_ms), JsonList(cpu_ms));
+      clip->frames, clip->channels, samples, clip->frame_rate, params.degree, params.control_points,
+      repeat, median_ms, *std::min_element(total_ms.begin(), total_ms.end()), Median(fit_ms),
+      Median(evaluate_ms), Median(cpu_ms), median_ms * 1e6 / static_cast<double>(samples), peak_rss,
+      samples * 8, static_cast<int64_t>(out.size()) * 8, JsonList(total_ms), JsonList(cpu_ms));
   return 0;
 }
 

@@ -10,10 +10,10 @@
 #include <random>
 #include <vector>
 
-#include "benchmark/benchmark.h"
-#include "bench/mocap_like_clip.h"
 #include "Eigen/SparseCholesky"
 #include "Eigen/SparseCore"
+#include "bench/mocap_like_clip.h"
+#include "benchmark/benchmark.h"
 #include "core/band_ldlt.h"
 #include "core/bspline_fit.h"
 #include "core/kalman.h"
@@ -26,7 +26,8 @@ namespace {
 constexpr double kRate = 120.0;
 
 const FrameMatrix& CachedClip(int64_t frames, int64_t channels) {
-  static std::map<std::pair<int64_t, int64_t>, FrameMatrix>* cache = new std::map<std::pair<int64_t, int64_t>, FrameMatrix>;
+  static std::map<std::pair<int64_t, int64_t>, FrameMatrix>* cache =
+      new std::map<std::pair<int64_t, int64_t>, FrameMatrix>;
   auto key = std::pair(frames, channels);
   auto it = cache->find(key);
   if (it == cache->end()) it = cache->emplace(key, MocapLikeClip(frames, channels)).first;
@@ -37,7 +38,8 @@ const FrameMatrix& CachedClip(int64_t frames, int64_t channels) {
 void BM_BSplineFitEvaluate(benchmark::State& state) {
   const int64_t channels = state.range(1);
   const int64_t frames = state.range(0) / channels;
-  const int64_t m = state.range(2) > 0 ? std::min(state.range(2), frames) : std::max<int64_t>(4, frames / 10);
+  const int64_t m =
+      state.range(2) > 0 ? std::min(state.range(2), frames) : std::max<int64_t>(4, frames / 10);
   const FrameMatrix& clip = CachedClip(frames, channels);
   for (auto _ : state) {
     absl::StatusOr<BSplineFit> fit = FitBSpline(ClipView::Of(clip, kRate), BSplineParams{3, m});
@@ -47,8 +49,8 @@ void BM_BSplineFitEvaluate(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * frames * channels);
   state.SetBytesProcessed(state.iterations() * frames * channels * 16);  // In + out.
   state.counters["ns_per_sample"] = benchmark::Counter(
-      static_cast<double>(frames * channels), benchmark::Counter::kIsIterationInvariantRate |
-                                                  benchmark::Counter::kInvert);
+      static_cast<double>(frames * channels),
+      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
 // The floor: reading the input and writing an output of the same size.
@@ -64,17 +66,17 @@ void BM_Copy(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * frames * channels);
   state.SetBytesProcessed(state.iterations() * frames * channels * 16);
   state.counters["ns_per_sample"] = benchmark::Counter(
-      static_cast<double>(frames * channels), benchmark::Counter::kIsIterationInvariantRate |
-                                                  benchmark::Counter::kInvert);
+      static_cast<double>(frames * channels),
+      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
 void BM_MovingAverage(benchmark::State& state) {
   const int64_t channels = 132, frames = state.range(0) / channels;
   const FrameMatrix& clip = CachedClip(frames, channels);
-  const MovingAverageParams params{static_cast<int>(state.range(1)),
-                                   state.range(2) ? MovingAverageWindow::kCentered
-                                                  : MovingAverageWindow::kTrailing,
-                                   MovingAverageConvention::kTextbook};
+  const MovingAverageParams params{
+      static_cast<int>(state.range(1)),
+      state.range(2) ? MovingAverageWindow::kCentered : MovingAverageWindow::kTrailing,
+      MovingAverageConvention::kTextbook};
   for (auto _ : state) {
     absl::StatusOr<FrameMatrix> out = MovingAverage(ClipView::Of(clip, kRate), params);
     benchmark::DoNotOptimize(out->data());
@@ -122,13 +124,15 @@ void BM_BandSolveEigen(benchmark::State& state) {
     std::vector<Eigen::Triplet<double>> entries;
     for (int64_t j = 0; j < m; ++j) {
       for (int d = 0; d <= w && j + d < m; ++d) {
-        entries.emplace_back(static_cast<int>(j + d), static_cast<int>(j), band[static_cast<size_t>(j * (w + 1) + d)]);
+        entries.emplace_back(static_cast<int>(j + d), static_cast<int>(j),
+                             band[static_cast<size_t>(j * (w + 1) + d)]);
       }
     }
     Eigen::SparseMatrix<double> g(static_cast<int>(m), static_cast<int>(m));
     g.setFromTriplets(entries.begin(), entries.end());
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::NaturalOrdering<int>> solver(g);
-    const Eigen::MatrixXd columns = rhs;  // Column-major, as Eigen's solve wants it.
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::NaturalOrdering<int>>
+        solver(g);
+    const Eigen::MatrixXd columns = rhs;    // Column-major, as Eigen's solve wants it.
     FrameMatrix x = solver.solve(columns);  // And back to the fit's row-major layout.
     benchmark::DoNotOptimize(x.data());
   }
@@ -149,8 +153,12 @@ void BM_BandSolveLdlt(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * m * k);
 }
 
-BENCHMARK(BM_BandSolveEigen)->ArgsProduct({{1000, 10000, 100000}, {1, 132}})->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_BandSolveLdlt)->ArgsProduct({{1000, 10000, 100000}, {1, 132}})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_BandSolveEigen)
+    ->ArgsProduct({{1000, 10000, 100000}, {1, 132}})
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_BandSolveLdlt)
+    ->ArgsProduct({{1000, 10000, 100000}, {1, 132}})
+    ->Unit(benchmark::kMicrosecond);
 
 void SizesAndChannels(benchmark::internal::Benchmark* b) {
   for (int64_t channels : {1, 32, 132}) {

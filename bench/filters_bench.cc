@@ -11,8 +11,8 @@
 #include <string>
 #include <utility>
 
-#include "benchmark/benchmark.h"
 #include "bench/mocap_like_clip.h"
+#include "benchmark/benchmark.h"
 #include "core/bspline_auto.h"
 #include "core/bspline_fit.h"
 #include "core/bspline_robust.h"

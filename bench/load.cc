@@ -19,8 +19,8 @@
 
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
@@ -78,8 +78,9 @@ ABSL_FLAG(int64_t, count, 0, "Calls (clips, or streams) in all; 0 = bounded by -
 ABSL_FLAG(absl::Duration, warmup, absl::Seconds(1),
           "The same load, not measured, before each measured run.");
 ABSL_FLAG(bool, compare, false, "Run filter none and then --filter, and print the ratios.");
-ABSL_FLAG(int32_t, repeat, 1, "Runs of each configuration (alternating with --compare); the "
-                              "report gives each run and the median.");
+ABSL_FLAG(int32_t, repeat, 1,
+          "Runs of each configuration (alternating with --compare); the "
+          "report gives each run and the median.");
 ABSL_FLAG(bool, quick, false,
           "CI smoke: 8 channels, 2000 frames, 2 calls at once, ~1 s; exits 1 on any error.");
 ABSL_FLAG(bool, json, false, "Print one JSON object instead of the text report.");
@@ -249,15 +250,27 @@ struct Tally {
   int64_t calls = 0, failed = 0, requests = 0, frames = 0, bytes_out = 0, bytes_in = 0;
   std::vector<int64_t> latency_ns;  // Per call (clip) or per request round trip (stream).
   std::vector<int64_t> upload_ns, first_response_ns, download_ns;  // clip: per call.
-  std::map<std::string, int64_t> errors;  // Status code name: calls.
+  std::map<std::string, int64_t> errors;                           // Status code name: calls.
   std::map<std::string, std::string> first_message;
 
   void Fail(grpc::StatusCode code, const std::string& message) {
-    static constexpr const char* kNames[] = {
-        "OK", "CANCELLED", "UNKNOWN", "INVALID_ARGUMENT", "DEADLINE_EXCEEDED", "NOT_FOUND",
-        "ALREADY_EXISTS", "PERMISSION_DENIED", "RESOURCE_EXHAUSTED", "FAILED_PRECONDITION",
-        "ABORTED", "OUT_OF_RANGE", "UNIMPLEMENTED", "INTERNAL", "UNAVAILABLE", "DATA_LOSS",
-        "UNAUTHENTICATED"};
+    static constexpr const char* kNames[] = {"OK",
+                                             "CANCELLED",
+                                             "UNKNOWN",
+                                             "INVALID_ARGUMENT",
+                                             "DEADLINE_EXCEEDED",
+                                             "NOT_FOUND",
+                                             "ALREADY_EXISTS",
+                                             "PERMISSION_DENIED",
+                                             "RESOURCE_EXHAUSTED",
+                                             "FAILED_PRECONDITION",
+                                             "ABORTED",
+                                             "OUT_OF_RANGE",
+                                             "UNIMPLEMENTED",
+                                             "INTERNAL",
+                                             "UNAVAILABLE",
+                                             "DATA_LOSS",
+                                             "UNAUTHENTICATED"};
     const int c = static_cast<int>(code);
     const std::string name = c >= 0 && c <= 16 ? kNames[c] : absl::StrCat("CODE_", c);
     ++failed;
@@ -354,8 +367,10 @@ void ClipCall(v1::Smoothd::Stub& stub, const std::vector<v1::SmoothClipRequest>&
   v1::SmoothClipResponse response;
   while (stream->Read(&response)) {
     if (!first) first = Clock::now();
-    if (response.has_summary()) summary = true;
-    else received += response.frames().samples_size();
+    if (response.has_summary())
+      summary = true;
+    else
+      received += response.frames().samples_size();
   }
   const grpc::Status status = stream->Finish();
   const Clock::time_point end = Clock::now();
@@ -363,8 +378,8 @@ void ClipCall(v1::Smoothd::Stub& stub, const std::vector<v1::SmoothClipRequest>&
   if (!status.ok()) return t.Fail(status.error_code(), status.error_message());
   if (received != samples || !summary) {
     return t.Fail(grpc::StatusCode::DATA_LOSS,
-                  absl::StrFormat("client check: %d samples back for %d sent, summary %d",
-                                  received, samples, summary));
+                  absl::StrFormat("client check: %d samples back for %d sent, summary %d", received,
+                                  samples, summary));
   }
   t.frames += samples / requests[0].header().channels_size();
   t.bytes_out += samples * 8;
@@ -387,8 +402,8 @@ void StreamCall(v1::Smoothd::Stub& stub, const v1::StreamFilterRequest& config,
   // Request i goes at begin + (i + phase) / rate: streams spread over the period, not in step.
   auto pace = [&](int64_t i) {
     if (rate > 0) {
-      std::this_thread::sleep_until(
-          begin + std::chrono::nanoseconds(static_cast<int64_t>(1e9 * (static_cast<double>(i) + phase) / rate)));
+      std::this_thread::sleep_until(begin + std::chrono::nanoseconds(static_cast<int64_t>(
+                                                1e9 * (static_cast<double>(i) + phase) / rate)));
     }
   };
   auto stream = stub.StreamFilter(&context);
@@ -473,8 +488,8 @@ void StreamCall(v1::Smoothd::Stub& stub, const v1::StreamFilterRequest& config,
   if (!status.ok()) return t.Fail(status.error_code(), status.error_message());
   if (!summary || answered != written) {
     t.Fail(grpc::StatusCode::DATA_LOSS,
-           absl::StrFormat("client check: %d answers to %d requests, summary %d", answered,
-                           written, summary));
+           absl::StrFormat("client check: %d answers to %d requests, summary %d", answered, written,
+                           summary));
   }
 }
 
@@ -596,12 +611,26 @@ struct Summary {
 Summary Summarize(Result& r) {
   Tally& t = r.tally;
   const double s = r.seconds;
-  Summary m{r.filter, s, static_cast<double>(t.calls), static_cast<double>(t.failed),
-            t.calls / s, t.requests / s, t.frames / s, t.bytes_out / s / 1e6, t.bytes_in / s / 1e6,
-            Percentile(t.latency_ns, 50), Percentile(t.latency_ns, 95),
-            Percentile(t.latency_ns, 99), Percentile(t.latency_ns, 100),
-            Percentile(t.upload_ns, 50), Percentile(t.first_response_ns, 50),
-            Percentile(t.download_ns, 50), NAN, NAN, t.errors, t.first_message};
+  Summary m{r.filter,
+            s,
+            static_cast<double>(t.calls),
+            static_cast<double>(t.failed),
+            t.calls / s,
+            t.requests / s,
+            t.frames / s,
+            t.bytes_out / s / 1e6,
+            t.bytes_in / s / 1e6,
+            Percentile(t.latency_ns, 50),
+            Percentile(t.latency_ns, 95),
+            Percentile(t.latency_ns, 99),
+            Percentile(t.latency_ns, 100),
+            Percentile(t.upload_ns, 50),
+            Percentile(t.first_response_ns, 50),
+            Percentile(t.download_ns, 50),
+            NAN,
+            NAN,
+            t.errors,
+            t.first_message};
   if (t.calls > t.failed && !t.upload_ns.empty()) {
     const double bytes = static_cast<double>(t.bytes_out) / static_cast<double>(t.upload_ns.size());
     m.upload_mb_s = bytes / (m.upload_p50 * 1e3);  // bytes / ms / 1e3 = MB/s
@@ -619,11 +648,11 @@ Summary Median(const std::vector<Summary>& runs) {
     std::sort(v.begin(), v.end());
     m.*f = v.size() % 2 ? v[v.size() / 2] : (v[v.size() / 2 - 1] + v[v.size() / 2]) / 2;
   };
-  for (auto f : {&Summary::seconds, &Summary::calls, &Summary::calls_s, &Summary::requests_s,
-                 &Summary::frames_s, &Summary::mb_out_s, &Summary::mb_in_s, &Summary::p50,
-                 &Summary::p95, &Summary::p99, &Summary::max, &Summary::upload_p50,
-                 &Summary::first_response_p50, &Summary::download_p50, &Summary::upload_mb_s,
-                 &Summary::download_mb_s}) {
+  for (auto f :
+       {&Summary::seconds, &Summary::calls, &Summary::calls_s, &Summary::requests_s,
+        &Summary::frames_s, &Summary::mb_out_s, &Summary::mb_in_s, &Summary::p50, &Summary::p95,
+        &Summary::p99, &Summary::max, &Summary::upload_p50, &Summary::first_response_p50,
+        &Summary::download_p50, &Summary::upload_mb_s, &Summary::download_mb_s}) {
     med(f);
   }
   m.failed = 0;
@@ -655,14 +684,16 @@ std::string Json(const Summary& s) {
     absl::StrAppend(&messages, messages.empty() ? "" : ",", "\"", k, "\":\"", escaped, "\"");
   }
   return absl::StrCat(
-      "{\"filter\":\"", s.filter, "\",\"seconds\":", Num(s.seconds, 3), ",\"calls\":",
-      Num(s.calls, 0), ",\"failed\":", Num(s.failed, 0), ",\"calls_per_s\":", Num(s.calls_s, 3),
-      ",\"requests_per_s\":", Num(s.requests_s, 1), ",\"frames_per_s\":", Num(s.frames_s, 1),
-      ",\"mb_per_s_out\":", Num(s.mb_out_s, 2), ",\"mb_per_s_in\":", Num(s.mb_in_s, 2),
-      ",\"latency_ms\":{\"p50\":", Num(s.p50, 4), ",\"p95\":", Num(s.p95, 4), ",\"p99\":",
-      Num(s.p99, 4), ",\"max\":", Num(s.max, 4), "},\"upload_ms_p50\":", Num(s.upload_p50, 3),
-      ",\"first_response_ms_p50\":", Num(s.first_response_p50, 3), ",\"download_ms_p50\":",
-      Num(s.download_p50, 3), ",\"upload_phase_mb_per_s\":", Num(s.upload_mb_s, 1),
+      "{\"filter\":\"", s.filter, "\",\"seconds\":", Num(s.seconds, 3),
+      ",\"calls\":", Num(s.calls, 0), ",\"failed\":", Num(s.failed, 0),
+      ",\"calls_per_s\":", Num(s.calls_s, 3), ",\"requests_per_s\":", Num(s.requests_s, 1),
+      ",\"frames_per_s\":", Num(s.frames_s, 1), ",\"mb_per_s_out\":", Num(s.mb_out_s, 2),
+      ",\"mb_per_s_in\":", Num(s.mb_in_s, 2), ",\"latency_ms\":{\"p50\":", Num(s.p50, 4),
+      ",\"p95\":", Num(s.p95, 4), ",\"p99\":", Num(s.p99, 4), ",\"max\":", Num(s.max, 4),
+      "},\"upload_ms_p50\":", Num(s.upload_p50, 3),
+      ",\"first_response_ms_p50\":", Num(s.first_response_p50, 3),
+      ",\"download_ms_p50\":", Num(s.download_p50, 3),
+      ",\"upload_phase_mb_per_s\":", Num(s.upload_mb_s, 1),
       ",\"download_phase_mb_per_s\":", Num(s.download_mb_s, 1), ",\"errors\":{", errors,
       "},\"error_messages\":{", messages, "}}");
 }
@@ -671,8 +702,8 @@ std::string Text(const Summary& s, const std::string& label, bool clip) {
   std::string out = absl::StrFormat(
       "%-16s %7.2fs  %6.0f calls  %6.0f failed  %9.2f calls/s  %10.0f frames/s  "
       "%8.1f MB/s out  %8.1f MB/s in\n%16s latency ms: p50 %.3f  p95 %.3f  p99 %.3f  max %.3f",
-      label, s.seconds, s.calls, s.failed, s.calls_s, s.frames_s, s.mb_out_s, s.mb_in_s, "",
-      s.p50, s.p95, s.p99, s.max);
+      label, s.seconds, s.calls, s.failed, s.calls_s, s.frames_s, s.mb_out_s, s.mb_in_s, "", s.p50,
+      s.p95, s.p99, s.max);
   if (clip) {
     absl::StrAppendFormat(&out,
                           "\n%16s phases ms p50: upload %.1f (%.0f MB/s), half-close to first "
@@ -725,8 +756,9 @@ int Main() {
   if (load.channels < 1 || load.frames < 1 || load.chunk_frames < 1 ||
       load.frames_per_request < 1 || load.concurrency < 1 || load.connections < 1 ||
       load.window_requests < 1 || absl::GetFlag(FLAGS_repeat) < 1) {
-    bad = "--channels, --frames, --chunk_frames, --frames_per_request, --concurrency, "
-          "--connections, --window_requests and --repeat must be >= 1";
+    bad =
+        "--channels, --frames, --chunk_frames, --frames_per_request, --concurrency, "
+        "--connections, --window_requests and --repeat must be >= 1";
   }
   if (absl::GetFlag(FLAGS_server).empty() == absl::GetFlag(FLAGS_spawn).empty()) {
     bad = "give one of --server HOST:PORT and --spawn PATH_TO_SMOOTHD";
@@ -766,8 +798,8 @@ int Main() {
   }
   const bool clip = load.rpc == "clip";
   std::string header = absl::StrFormat(
-      "%s %s: %d channels x %d frames%s, concurrency %d over %d connection(s), %s%s",
-      target, clip ? "SmoothClip" : "StreamFilter", load.channels, load.frames,
+      "%s %s: %d channels x %d frames%s, concurrency %d over %d connection(s), %s%s", target,
+      clip ? "SmoothClip" : "StreamFilter", load.channels, load.frames,
       clip ? absl::StrFormat(" in chunks of %d", load.chunk_frames)
            : absl::StrFormat(" a stream, %d a request, %s%s", load.frames_per_request, load.mode,
                              load.rate > 0 ? absl::StrFormat(" at %g/s", load.rate) : ""),
@@ -785,16 +817,16 @@ int Main() {
   if (order.size() == 2 && medians.size() == 2) {
     const Summary& a = medians.at("none");
     const Summary& b = medians.at(load.filter);
-    ratio = absl::StrCat("\"time_per_call\":", Num(a.calls_s / b.calls_s, 3), ",\"p50\":",
-                         Num(b.p50 / a.p50, 3), ",\"p99\":", Num(b.p99 / a.p99, 3),
+    ratio = absl::StrCat("\"time_per_call\":", Num(a.calls_s / b.calls_s, 3),
+                         ",\"p50\":", Num(b.p50 / a.p50, 3), ",\"p99\":", Num(b.p99 / a.p99, 3),
                          ",\"frames_per_s\":", Num(b.frames_s / a.frames_s, 3));
   }
   std::string server_state = spawned == nullptr ? "" : died ? *died : "running";
   if (absl::GetFlag(FLAGS_json)) {
-    std::string out = absl::StrFormat("{\"target\":\"%s\",\"rpc\":\"%s\",\"channels\":%d,"
-                                      "\"frames\":%d,\"concurrency\":%d,\"mode\":\"%s\",\"runs\":{",
-                                      target, load.rpc, load.channels, load.frames,
-                                      load.concurrency, clip ? "clip" : load.mode);
+    std::string out = absl::StrFormat(
+        "{\"target\":\"%s\",\"rpc\":\"%s\",\"channels\":%d,"
+        "\"frames\":%d,\"concurrency\":%d,\"mode\":\"%s\",\"runs\":{",
+        target, load.rpc, load.channels, load.frames, load.concurrency, clip ? "clip" : load.mode);
     bool first = true;
     for (auto& [f, v] : runs) {
       absl::StrAppend(&out, first ? "" : ",", "\"", f, "\":{\"median\":", Json(medians.at(f)),

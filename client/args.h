@@ -13,10 +13,10 @@
 namespace smoothd::client {
 
 struct FlagSpec {
-  std::string name;           // Without the dashes: "control-points".
-  std::string value_name;     // Empty: a boolean switch. Else shown in help: "N".
+  std::string name;        // Without the dashes: "control-points".
+  std::string value_name;  // Empty: a boolean switch. Else shown in help: "N".
   std::string help;
-  std::string default_value;  // Shown in help; Get() returns it when the flag is absent...
+  std::string default_value;     // Shown in help; Get() returns it when the flag is absent...
   bool default_is_value = true;  // ...unless it only describes the default ("beside IN").
 };
 

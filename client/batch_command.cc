@@ -20,8 +20,8 @@
 #include "client/exit_codes.h"
 #include "client/filter_flags.h"
 #include "client/formats/mocap_clip.h"
-#include "client/progress.h"
 #include "client/json_quote.h"
+#include "client/progress.h"
 #include "client/table.h"
 
 namespace smoothd::client {
@@ -30,7 +30,7 @@ namespace {
 namespace fs = std::filesystem;
 
 struct FileResult {
-  std::string path;  // Relative to IN_DIR.
+  std::string path;                // Relative to IN_DIR.
   std::string status = "pending";  // "ok", or what failed.
   std::string error;
   std::string backend;  // The replica that smoothed it.
@@ -74,25 +74,29 @@ std::string SummaryJson(const std::vector<FileResult>& results, const std::strin
 int RunBatch(const Words& words) {
   std::vector<FlagSpec> specs = ConnectionFlags();
   for (FlagSpec& f : FilterFlags(FilterCall::kClip)) specs.push_back(std::move(f));
-  specs.push_back({"frame-rate", "HZ", "CSV inputs without a time column: their frame rate.", "120"});
+  specs.push_back(
+      {"frame-rate", "HZ", "CSV inputs without a time column: their frame rate.", "120"});
   specs.push_back({"concurrency", "N", "Clips in flight at once.", "8"});
-  specs.push_back({"retries", "N", "Attempts per clip after gRPC's own retries, on UNAVAILABLE.", "3"});
-  specs.push_back({"summary", "FILE", "Where to write the JSON summary.", "OUT_DIR/batch-summary.json", false});
+  specs.push_back(
+      {"retries", "N", "Attempts per clip after gRPC's own retries, on UNAVAILABLE.", "3"});
+  specs.push_back(
+      {"summary", "FILE", "Where to write the JSON summary.", "OUT_DIR/batch-summary.json", false});
   specs.push_back({"json", "", "Print the JSON summary instead of the table.", ""});
   ParsedCommand cmd;
   int code = 0;
-  if (!ParseCommand(words, specs,
-                    "Usage: smoothctl batch IN_DIR OUT_DIR [filter flags] [--server TARGET] "
-                    "[--concurrency N]\n\n"
-                    "Smooths every clip under IN_DIR (BVH, AMC with its ASF, CSV; recursively) into\n"
-                    "OUT_DIR (same relative paths and formats), --concurrency at a time, spread over\n"
-                    "every backend --server resolves to (round_robin): dns:///smoothd:50051, or a list\n"
-                    "127.0.0.1:50051,127.0.0.1:50052. A clip whose call fails with UNAVAILABLE (a\n"
-                    "replica going away) is retried, elsewhere. Writes a summary (per file: status,\n"
-                    "backend, attempts, metrics) to OUT_DIR/batch-summary.json; every failure is\n"
-                    "listed and the exit code is non-zero (3, or 4 when only input files were bad).\n\n" +
-                        FilterParametersHelp(FilterCall::kClip),
-                    2, 2, cmd, code)) {
+  if (!ParseCommand(
+          words, specs,
+          "Usage: smoothctl batch IN_DIR OUT_DIR [filter flags] [--server TARGET] "
+          "[--concurrency N]\n\n"
+          "Smooths every clip under IN_DIR (BVH, AMC with its ASF, CSV; recursively) into\n"
+          "OUT_DIR (same relative paths and formats), --concurrency at a time, spread over\n"
+          "every backend --server resolves to (round_robin): dns:///smoothd:50051, or a list\n"
+          "127.0.0.1:50051,127.0.0.1:50052. A clip whose call fails with UNAVAILABLE (a\n"
+          "replica going away) is retried, elsewhere. Writes a summary (per file: status,\n"
+          "backend, attempts, metrics) to OUT_DIR/batch-summary.json; every failure is\n"
+          "listed and the exit code is non-zero (3, or 4 when only input files were bad).\n\n" +
+              FilterParametersHelp(FilterCall::kClip),
+          2, 2, cmd, code)) {
     return code;
   }
   const Args& args = cmd.args;
@@ -113,14 +117,16 @@ int RunBatch(const Words& words) {
   }
   const std::vector<std::string> clips = FindClips(in_dir);
   if (clips.empty()) {
-    std::fprintf(stderr, "smoothctl batch: %s: no clips (.bvh, .amc, .csv) found\n", in_dir.string().c_str());
+    std::fprintf(stderr, "smoothctl batch: %s: no clips (.bvh, .amc, .csv) found\n",
+                 in_dir.string().c_str());
     return kExitBadInput;
   }
   fs::create_directories(out_dir, ec);
 
   absl::StatusOr<Connection> connection = ConnectFromFlags(args);
   if (!connection.ok()) {
-    std::fprintf(stderr, "smoothctl batch: %s\n", std::string(connection.status().message()).c_str());
+    std::fprintf(stderr, "smoothctl batch: %s\n",
+                 std::string(connection.status().message()).c_str());
     return kExitUsage;
   }
   const std::string server = connection->address;
@@ -135,7 +141,8 @@ int RunBatch(const Words& words) {
       FileResult& r = results[i];
       r.path = clips[i];
       ReadOptions options;
-      if (args.Has("frame-rate")) options.csv_frame_rate = args.GetDouble("frame-rate").value_or(120.0);
+      if (args.Has("frame-rate"))
+        options.csv_frame_rate = args.GetDouble("frame-rate").value_or(120.0);
       absl::StatusOr<MocapClip> clip = ReadClip((in_dir / clips[i]).string(), options);
       if (!clip.ok()) {
         r.status = "bad input";
@@ -146,7 +153,8 @@ int RunBatch(const Words& words) {
         const v1::ClipHeader header = MakeClipHeader(*clip, *filter);
         absl::StatusOr<ClipResult> result = absl::UnknownError("not attempted");
         for (int attempt = 0; attempt <= *retries; ++attempt) {
-          if (attempt > 0) std::this_thread::sleep_for(std::chrono::milliseconds(200 << (attempt - 1)));
+          if (attempt > 0)
+            std::this_thread::sleep_for(std::chrono::milliseconds(200 << (attempt - 1)));
           ++r.attempts;
           result = SmoothClip(*connection, header, clip->samples, cmd.timeout);
           if (result.ok() || result.status().code() != absl::StatusCode::kUnavailable) break;
@@ -175,7 +183,8 @@ int RunBatch(const Words& words) {
     }
   };
   std::vector<std::thread> workers;
-  for (long long k = 0; k < std::min<long long>(*concurrency, static_cast<long long>(clips.size())); ++k) {
+  for (long long k = 0; k < std::min<long long>(*concurrency, static_cast<long long>(clips.size()));
+       ++k) {
     workers.emplace_back(work);
   }
   for (std::thread& t : workers) t.join();
@@ -186,7 +195,8 @@ int RunBatch(const Words& words) {
   const std::string json = SummaryJson(results, server);
   std::ofstream(summary_path) << json;
   int failed = 0, bad_inputs = 0;
-  TextTable table({"file", "status", "backend", "attempts", "frames", "channels", "review", "max %SM1"});
+  TextTable table(
+      {"file", "status", "backend", "attempts", "frames", "channels", "review", "max %SM1"});
   for (const FileResult& r : results) {
     if (r.status != "ok") ++failed;
     if (r.status == "bad input") ++bad_inputs;
@@ -202,7 +212,9 @@ int RunBatch(const Words& words) {
                 results.size() - static_cast<size_t>(failed), failed, summary_path.c_str());
   }
   for (const FileResult& r : results) {
-    if (r.status != "ok") std::fprintf(stderr, "smoothctl batch: %s: %s: %s\n", r.path.c_str(), r.status.c_str(), r.error.c_str());
+    if (r.status != "ok")
+      std::fprintf(stderr, "smoothctl batch: %s: %s: %s\n", r.path.c_str(), r.status.c_str(),
+                   r.error.c_str());
   }
   if (failed == 0) return kExitOk;
   return failed == bad_inputs ? kExitBadInput : kExitServer;

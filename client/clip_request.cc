@@ -3,8 +3,9 @@
 namespace smoothd::client {
 
 std::vector<FlagSpec> ClipInputFlags() {
-  return {{"asf", "FILE", "AMC input: the skeleton.", "beside the AMC (11_01.amc -> 11.asf)", false},
-          {"frame-rate", "HZ", "CSV input without a time column: its frame rate.", "120"}};
+  return {
+      {"asf", "FILE", "AMC input: the skeleton.", "beside the AMC (11_01.amc -> 11.asf)", false},
+      {"frame-rate", "HZ", "CSV input without a time column: its frame rate.", "120"}};
 }
 
 absl::StatusOr<MocapClip> ReadClipFromFlags(const std::string& path, const Args& args) {

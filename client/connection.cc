@@ -5,8 +5,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "absl/strings/str_cat.h"
 #include "absl/strings/ascii.h"
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 
 namespace smoothd::client {
@@ -84,8 +84,7 @@ absl::StatusOr<std::string> ReadFile(const std::string& path, absl::string_view 
 absl::StatusOr<ClipResult> SmoothClipWith(v1::Smoothd::Stub& stub,
                                           std::unique_ptr<grpc::ClientContext> context,
                                           const v1::ClipHeader& header,
-                                          absl::Span<const double> samples,
-                                          long long chunk_frames,
+                                          absl::Span<const double> samples, long long chunk_frames,
                                           const std::function<void(int64_t)>& progress);
 
 }  // namespace
@@ -124,7 +123,8 @@ absl::StatusOr<Connection> ConnectFromFlags(const Args& args) {
       tls.pem_root_certs = *ca;
     }
     if (args.Has("tls-cert") != args.Has("tls-key")) {
-      return absl::InvalidArgumentError("--tls-cert and --tls-key: a client certificate needs both");
+      return absl::InvalidArgumentError(
+          "--tls-cert and --tls-key: a client certificate needs both");
     }
     if (args.Has("tls-cert")) {
       absl::StatusOr<std::string> cert = ReadFile(args.Get("tls-cert"), "--tls-cert");
@@ -162,8 +162,7 @@ namespace {
 absl::StatusOr<ClipResult> SmoothClipWith(v1::Smoothd::Stub& stub,
                                           std::unique_ptr<grpc::ClientContext> context,
                                           const v1::ClipHeader& header,
-                                          absl::Span<const double> samples,
-                                          long long chunk_frames,
+                                          absl::Span<const double> samples, long long chunk_frames,
                                           const std::function<void(int64_t)>& progress) {
   const size_t width = static_cast<size_t>(std::max(1, header.channels_size()));
   const size_t frames = samples.size() / width;
@@ -199,9 +198,9 @@ absl::StatusOr<ClipResult> SmoothClipWith(v1::Smoothd::Stub& stub,
   if (absl::Status s = FromGrpc(stream->Finish(), "SmoothClip"); !s.ok()) return s;
   result.peer = context->peer();
   if (result.samples.size() != samples.size()) {
-    return absl::DataLossError(absl::StrFormat(
-        "SmoothClip: the server returned %d samples for the %d sent", result.samples.size(),
-        samples.size()));
+    return absl::DataLossError(
+        absl::StrFormat("SmoothClip: the server returned %d samples for the %d sent",
+                        result.samples.size(), samples.size()));
   }
   return result;
 }

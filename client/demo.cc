@@ -39,15 +39,16 @@ v1::FilterSpec MovingAverageSpec(int window, v1::WindowType type, v1::Convention
 
 std::vector<Row> Rows() {
   std::vector<Row> rows;
-  for (auto [convention, name] : {std::pair{v1::CONVENTION_PAPER, "paper"},
-                                  std::pair{v1::CONVENTION_TEXTBOOK, "textbook"}}) {
+  for (auto [convention, name] :
+       {std::pair{v1::CONVENTION_PAPER, "paper"}, std::pair{v1::CONVENTION_TEXTBOOK, "textbook"}}) {
     for (auto [type, window, label] : {std::tuple{v1::WINDOW_TYPE_TRAILING, 2, "asym. 2"},
                                        std::tuple{v1::WINDOW_TYPE_TRAILING, 3, "asym. 3"},
                                        std::tuple{v1::WINDOW_TYPE_CENTERED, 3, "sym. 3"},
                                        std::tuple{v1::WINDOW_TYPE_CENTERED, 5, "sym. 5"}}) {
-      rows.push_back({"1", absl::StrCat(label, " (", name, ")"),
-                      absl::StrCat("ma_", name, "_", window, type == v1::WINDOW_TYPE_TRAILING ? "t" : "c"),
-                      MovingAverageSpec(window, type, convention)});
+      rows.push_back(
+          {"1", absl::StrCat(label, " (", name, ")"),
+           absl::StrCat("ma_", name, "_", window, type == v1::WINDOW_TYPE_TRAILING ? "t" : "c"),
+           MovingAverageSpec(window, type, convention)});
     }
   }
   for (int m : {500, 200, 100, 50}) {
@@ -55,8 +56,8 @@ std::vector<Row> Rows() {
     spec.mutable_bspline()->set_control_points(m);
     rows.push_back({"2", absl::StrCat(m), absl::StrCat("bspline_", m), spec});
   }
-  for (auto [convention, name] : {std::pair{v1::CONVENTION_PAPER, "paper"},
-                                  std::pair{v1::CONVENTION_TEXTBOOK, "textbook"}}) {
+  for (auto [convention, name] :
+       {std::pair{v1::CONVENTION_PAPER, "paper"}, std::pair{v1::CONVENTION_TEXTBOOK, "textbook"}}) {
     for (double emea : {0.01, 0.02}) {
       v1::FilterSpec spec;
       spec.mutable_kalman()->set_measurement_error(emea);
@@ -75,12 +76,13 @@ std::string F(double v) { return absl::StrFormat("%.2f", v); }
 int RunDemo(const Words& words) {
   ParsedCommand cmd;
   int code = 0;
-  if (!ParseCommand(words, ConnectionFlags(),
-                    "Usage: smoothctl demo [flags]\n\n"
-                    "The paper's noisy-sine case (Section 3.1: 1000 samples of a 1 Hz sine over two\n"
-                    "periods, uniform noise in [-0.1, 0.1], fixed seed) smoothed by the server with\n"
-                    "every method of Tables 1-3, printed as those tables.\n",
-                    0, 0, cmd, code)) {
+  if (!ParseCommand(
+          words, ConnectionFlags(),
+          "Usage: smoothctl demo [flags]\n\n"
+          "The paper's noisy-sine case (Section 3.1: 1000 samples of a 1 Hz sine over two\n"
+          "periods, uniform noise in [-0.1, 0.1], fixed seed) smoothed by the server with\n"
+          "every method of Tables 1-3, printed as those tables.\n",
+          0, 0, cmd, code)) {
     return code;
   }
   const Args* args = &cmd.args;
@@ -115,7 +117,8 @@ int RunDemo(const Words& words) {
   }
   absl::StatusOr<Connection> connection = ConnectFromFlags(*args);
   if (!connection.ok()) {
-    std::fprintf(stderr, "smoothctl demo: %s\n", std::string(connection.status().message()).c_str());
+    std::fprintf(stderr, "smoothctl demo: %s\n",
+                 std::string(connection.status().message()).c_str());
     return kExitUsage;
   }
   const std::string address = connection->address;
@@ -126,10 +129,11 @@ int RunDemo(const Words& words) {
     return kExitServer;
   }
 
-  std::printf("The paper's noisy sine (1 Hz, 1000 samples at %.0f Hz, noise U[-0.1, 0.1], seed %llu),"
-              " smoothed by smoothd at %s.\n"
-              "RMS to truth: the error against the noise-free sine (the paper's figures show it).\n",
-              kRate, static_cast<unsigned long long>(kSeed), address.c_str());
+  std::printf(
+      "The paper's noisy sine (1 Hz, 1000 samples at %.0f Hz, noise U[-0.1, 0.1], seed %llu),"
+      " smoothed by smoothd at %s.\n"
+      "RMS to truth: the error against the noise-free sine (the paper's figures show it).\n",
+      kRate, static_cast<unsigned long long>(kSeed), address.c_str());
   const char* titles[] = {"Table 1. Moving average", "Table 2. B-spline, p = 3",
                           "Table 3. Kalman filter"};
   const char* first_column[] = {"window", "control points", "measurement error"};

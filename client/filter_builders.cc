@@ -15,8 +15,8 @@
 namespace smoothd::client {
 namespace {
 
-#define SMOOTHD_RETURN_IF_ERROR(expr)                 \
-  do {                                                \
+#define SMOOTHD_RETURN_IF_ERROR(expr)                  \
+  do {                                                 \
     if (absl::Status s_ = (expr); !s_.ok()) return s_; \
   } while (0)
 
@@ -95,13 +95,12 @@ absl::Status SetLambdaCriterion(const FilterParams& p, F set) {
   if (p.count("lambda") && p.count("criterion")) {
     return Misplaced("criterion", "not read when lambda is given (the criterion chooses lambda)");
   }
-  return SetChoice<v1::LambdaCriterion>(
-      p, "criterion",
-      {{"gcv", v1::LAMBDA_CRITERION_GCV},
-       {"loo", v1::LAMBDA_CRITERION_LEAVE_ONE_OUT},
-       {"leave-one-out", v1::LAMBDA_CRITERION_LEAVE_ONE_OUT},
-       {"leave_one_out", v1::LAMBDA_CRITERION_LEAVE_ONE_OUT}},
-      "gcv or loo (leave-one-out)", set);
+  return SetChoice<v1::LambdaCriterion>(p, "criterion",
+                                        {{"gcv", v1::LAMBDA_CRITERION_GCV},
+                                         {"loo", v1::LAMBDA_CRITERION_LEAVE_ONE_OUT},
+                                         {"leave-one-out", v1::LAMBDA_CRITERION_LEAVE_ONE_OUT},
+                                         {"leave_one_out", v1::LAMBDA_CRITERION_LEAVE_ONE_OUT}},
+                                        "gcv or loo (leave-one-out)", set);
 }
 
 absl::Status BuildNone(const FilterParams&, v1::FilterSpec& spec) {
@@ -112,11 +111,13 @@ absl::Status BuildNone(const FilterParams&, v1::FilterSpec& spec) {
 absl::Status BuildMovingAverage(const FilterParams& p, v1::FilterSpec& spec) {
   v1::MovingAverage* ma = spec.mutable_moving_average();
   SMOOTHD_RETURN_IF_ERROR(SetInt<int32_t>(p, "window", [&](int32_t v) { ma->set_window(v); }));
-  SMOOTHD_RETURN_IF_ERROR(SetChoice<v1::WindowType>(
-      p, "window-type",
-      {{"centered", v1::WINDOW_TYPE_CENTERED}, {"symmetric", v1::WINDOW_TYPE_CENTERED},
-       {"trailing", v1::WINDOW_TYPE_TRAILING}, {"asymmetric", v1::WINDOW_TYPE_TRAILING}},
-      "centered or trailing", [&](v1::WindowType t) { ma->set_type(t); }));
+  SMOOTHD_RETURN_IF_ERROR(SetChoice<v1::WindowType>(p, "window-type",
+                                                    {{"centered", v1::WINDOW_TYPE_CENTERED},
+                                                     {"symmetric", v1::WINDOW_TYPE_CENTERED},
+                                                     {"trailing", v1::WINDOW_TYPE_TRAILING},
+                                                     {"asymmetric", v1::WINDOW_TYPE_TRAILING}},
+                                                    "centered or trailing",
+                                                    [&](v1::WindowType t) { ma->set_type(t); }));
   return SetConvention(p, [&](v1::Convention c) { ma->set_convention(c); });
 }
 
@@ -156,16 +157,17 @@ absl::Status BuildBSpline(const FilterParams& p, v1::FilterSpec& spec) {
   SMOOTHD_RETURN_IF_ERROR(
       SetInt<int32_t>(p, "derivatives", [&](int32_t v) { b->set_derivatives(v); }));
   SMOOTHD_RETURN_IF_ERROR(SetDouble(p, "gap-penalty", [&](double v) { b->set_gap_penalty(v); }));
-  SMOOTHD_RETURN_IF_ERROR(SetDouble(p, "gap-curvature-weight",
-                                    [&](double v) { b->set_gap_curvature_weight(v); }));
+  SMOOTHD_RETURN_IF_ERROR(
+      SetDouble(p, "gap-curvature-weight", [&](double v) { b->set_gap_curvature_weight(v); }));
   const std::string* m = Find(p, "control-points");
   const bool per_second = p.count("control-points-per-second") > 0;
   if (m != nullptr && per_second) {
     return Misplaced("control-points", "give it or control-points-per-second, not both");
   }
   if (m == nullptr && !per_second) {
-    return Misplaced("control-points", "bspline needs N, auto or auto:sm1 (or "
-                                       "control-points-per-second X)");
+    return Misplaced("control-points",
+                     "bspline needs N, auto or auto:sm1 (or "
+                     "control-points-per-second X)");
   }
   if (m != nullptr && absl::StartsWith(*m, "auto")) {
     SMOOTHD_RETURN_IF_ERROR(BuildAutoControlPoints(p, *m, *b->mutable_auto_control_points()));
@@ -250,12 +252,12 @@ absl::Status BuildKalman(const FilterParams& p, v1::FilterSpec& spec) {
   v1::Kalman* k = spec.mutable_kalman();
   SMOOTHD_RETURN_IF_ERROR(
       SetDouble(p, "measurement-error", [&](double v) { k->set_measurement_error(v); }));
-  SMOOTHD_RETURN_IF_ERROR(SetDouble(p, "initial-estimate-error",
-                                    [&](double v) { k->set_initial_estimate_error(v); }));
+  SMOOTHD_RETURN_IF_ERROR(
+      SetDouble(p, "initial-estimate-error", [&](double v) { k->set_initial_estimate_error(v); }));
   SMOOTHD_RETURN_IF_ERROR(
       SetDouble(p, "process-noise", [&](double v) { k->set_process_noise(v); }));
-  SMOOTHD_RETURN_IF_ERROR(SetDouble(p, "adaptive-process-noise",
-                                    [&](double v) { k->set_adaptive_process_noise(v); }));
+  SMOOTHD_RETURN_IF_ERROR(
+      SetDouble(p, "adaptive-process-noise", [&](double v) { k->set_adaptive_process_noise(v); }));
   SMOOTHD_RETURN_IF_ERROR(
       SetDouble(p, "initial-estimate", [&](double v) { k->set_initial_estimate(v); }));
   return SetConvention(p, [&](v1::Convention c) { k->set_convention(c); });
@@ -284,10 +286,10 @@ absl::Status NotRead(const std::string& key, const FilterDef& filter) {
   for (const FilterDef& f : Filters()) {
     if (Reads(f, key)) readers.push_back(f.name);
   }
-  const std::string where =
-      readers.empty() ? "no filter reads it"
-                      : absl::StrCat(absl::StrJoin(readers, " and "),
-                                     readers.size() > 1 ? " read it" : " reads it");
+  const std::string where = readers.empty()
+                                ? "no filter reads it"
+                                : absl::StrCat(absl::StrJoin(readers, " and "),
+                                               readers.size() > 1 ? " read it" : " reads it");
   return absl::InvalidArgumentError(
       absl::StrCat(key, ": not a parameter of ", filter.name, " (", where, ")"));
 }
@@ -297,7 +299,10 @@ absl::Status NotRead(const std::string& key, const FilterDef& filter) {
 const std::vector<FilterDef>& Filters() {
   static const std::vector<FilterDef>* const filters = new std::vector<FilterDef>{
       {"none", {}, {}, true, BuildNone},
-      {"moving_average", {"moving-average", "ma"}, {"window", "window-type", "convention"}, true,
+      {"moving_average",
+       {"moving-average", "ma"},
+       {"window", "window-type", "convention"},
+       true,
        BuildMovingAverage},
       {"bspline",
        {"b-spline"},
@@ -313,7 +318,10 @@ const std::vector<FilterDef>& Filters() {
        BuildPSpline},
       {"whittaker", {}, {"penalty-order", "lambda", "criterion"}, false, BuildWhittaker},
       {"butterworth", {}, {"order", "cutoff"}, false, BuildButterworth},
-      {"savitzky_golay", {"savitzky-golay", "savgol"}, {"window", "polyorder"}, false,
+      {"savitzky_golay",
+       {"savitzky-golay", "savgol"},
+       {"window", "polyorder"},
+       false,
        BuildSavitzkyGolay},
       {"one_euro", {"one-euro", "1euro"}, {"min-cutoff", "beta", "d-cutoff"}, true, BuildOneEuro},
       {"constant_velocity",

@@ -37,8 +37,7 @@ std::string FilterNames(bool streaming_only);
 // The spec of filter `name` (or one of its spellings) from `params`. An unknown filter, or a
 // parameter it does not read, is refused ("cutoff: not a parameter of bspline (butterworth
 // reads it)"); an absent parameter leaves its field unset, for the server's default.
-absl::StatusOr<v1::FilterSpec> BuildFilterSpec(const std::string& name,
-                                               const FilterParams& params);
+absl::StatusOr<v1::FilterSpec> BuildFilterSpec(const std::string& name, const FilterParams& params);
 
 }  // namespace smoothd::client
 

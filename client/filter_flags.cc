@@ -182,8 +182,8 @@ absl::StatusOr<FilterChoice> FilterFromFlags(const Args& args) {
   for (const std::string& per : args.GetAll("per-channel")) {
     const size_t eq = per.find('=');
     if (eq == std::string::npos || eq == 0) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "--per-channel \"", per, "\": expected SELECTOR=FILTER[:key=value,...]"));
+      return absl::InvalidArgumentError(
+          absl::StrCat("--per-channel \"", per, "\": expected SELECTOR=FILTER[:key=value,...]"));
     }
     const std::string selector = per.substr(0, eq);
     std::string filter;
@@ -198,12 +198,15 @@ absl::StatusOr<FilterChoice> FilterFromFlags(const Args& args) {
     v1::ChannelOverride o;
     if (selector.rfind("kind:", 0) == 0) {
       const std::string kind = selector.substr(5);
-      if (kind == "rotation") o.set_kind(v1::CHANNEL_KIND_ROTATION_DEGREES);
-      else if (kind == "position") o.set_kind(v1::CHANNEL_KIND_POSITION);
-      else if (kind == "other") o.set_kind(v1::CHANNEL_KIND_OTHER);
+      if (kind == "rotation")
+        o.set_kind(v1::CHANNEL_KIND_ROTATION_DEGREES);
+      else if (kind == "position")
+        o.set_kind(v1::CHANNEL_KIND_POSITION);
+      else if (kind == "other")
+        o.set_kind(v1::CHANNEL_KIND_OTHER);
       else {
-        return absl::InvalidArgumentError(absl::StrCat(
-            "--per-channel \"", per, "\": kind \"", kind, "\": expected rotation, position or other"));
+        return absl::InvalidArgumentError(absl::StrCat("--per-channel \"", per, "\": kind \"", kind,
+                                                       "\": expected rotation, position or other"));
       }
     } else {
       o.add_channels(selector);

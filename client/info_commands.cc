@@ -15,15 +15,14 @@
 #include "grpc/health/v1/health.grpc.pb.h"
 
 namespace smoothd::client {
-namespace {
-
-}  // namespace
+namespace {}  // namespace
 
 std::vector<FlagSpec> ConnectionFlags() {
   return {{"server", "HOST:PORT", "The smoothd server.",
            absl::StrCat("$SMOOTHD_SERVER, else ", kDefaultServer), false},
           {"timeout", "DURATION", "Deadline of each call (e.g. 30s, 5m).", "60s"},
-          {"tls-ca", "FILE", "Use TLS; verify the server against this PEM CA bundle.", "plaintext", false},
+          {"tls-ca", "FILE", "Use TLS; verify the server against this PEM CA bundle.", "plaintext",
+           false},
           {"tls-cert", "FILE", "Mutual TLS: the client's PEM certificate (with --tls-key).", ""},
           {"tls-key", "FILE", "Mutual TLS: the client's PEM private key.", ""},
           {"token-file", "FILE", "Send the bearer token in FILE with every call.", ""}};
@@ -44,7 +43,8 @@ int RunHealth(const Words& words) {
   const absl::Duration timeout = cmd.timeout;
   absl::StatusOr<Connection> connection = ConnectFromFlags(args);
   if (!connection.ok()) {
-    std::fprintf(stderr, "smoothctl health: %s\n", std::string(connection.status().message()).c_str());
+    std::fprintf(stderr, "smoothctl health: %s\n",
+                 std::string(connection.status().message()).c_str());
     return kExitUsage;
   }
   const std::string address = connection->address;
@@ -60,9 +60,11 @@ int RunHealth(const Words& words) {
     std::printf("UNREACHABLE\n");
     return kExitServer;
   }
-  const std::string name = grpc::health::v1::HealthCheckResponse::ServingStatus_Name(response.status());
+  const std::string name =
+      grpc::health::v1::HealthCheckResponse::ServingStatus_Name(response.status());
   std::printf("%s\n", name.c_str());
-  return response.status() == grpc::health::v1::HealthCheckResponse::SERVING ? kExitOk : kExitServer;
+  return response.status() == grpc::health::v1::HealthCheckResponse::SERVING ? kExitOk
+                                                                             : kExitServer;
 }
 
 int RunCapabilities(const Words& words) {
@@ -80,7 +82,8 @@ int RunCapabilities(const Words& words) {
   const absl::Duration timeout = cmd.timeout;
   absl::StatusOr<Connection> connection = ConnectFromFlags(args);
   if (!connection.ok()) {
-    std::fprintf(stderr, "smoothctl capabilities: %s\n", std::string(connection.status().message()).c_str());
+    std::fprintf(stderr, "smoothctl capabilities: %s\n",
+                 std::string(connection.status().message()).c_str());
     return kExitUsage;
   }
   const std::string address = connection->address;
@@ -107,9 +110,10 @@ int RunCapabilities(const Words& words) {
     for (const v1::ParameterInfo& p : f.parameters()) {
       std::string range;
       if (p.has_min() || p.has_max()) {
-        range = absl::StrCat(p.has_min() ? absl::StrCat(p.min_exclusive() ? "> " : ">= ", p.min()) : "",
-                             p.has_min() && p.has_max() ? ", " : "",
-                             p.has_max() ? absl::StrCat("<= ", p.max()) : "");
+        range =
+            absl::StrCat(p.has_min() ? absl::StrCat(p.min_exclusive() ? "> " : ">= ", p.min()) : "",
+                         p.has_min() && p.has_max() ? ", " : "",
+                         p.has_max() ? absl::StrCat("<= ", p.max()) : "");
       } else if (!p.choices().empty()) {
         range = absl::StrJoin(p.choices(), " | ");
       }
@@ -118,11 +122,12 @@ int RunCapabilities(const Words& words) {
     std::printf("%s", table.Render().c_str());
   }
   const v1::Limits& l = caps.limits();
-  std::printf("\nlimits: max_clip_samples %lld, max_channels %lld, max_message_bytes %lld, "
-              "max_concurrent_streams %lld\n",
-              static_cast<long long>(l.max_clip_samples()), static_cast<long long>(l.max_channels()),
-              static_cast<long long>(l.max_message_bytes()),
-              static_cast<long long>(l.max_concurrent_streams()));
+  std::printf(
+      "\nlimits: max_clip_samples %lld, max_channels %lld, max_message_bytes %lld, "
+      "max_concurrent_streams %lld\n",
+      static_cast<long long>(l.max_clip_samples()), static_cast<long long>(l.max_channels()),
+      static_cast<long long>(l.max_message_bytes()),
+      static_cast<long long>(l.max_concurrent_streams()));
   return kExitOk;
 }
 

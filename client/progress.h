@@ -27,7 +27,8 @@ class Progress {
     std::fflush(stderr);
   }
   void Done() {
-    if (enabled_ && last_ >= 0) std::fprintf(stderr, "\r%*s\r", static_cast<int>(label_.size()) + 40, "");
+    if (enabled_ && last_ >= 0)
+      std::fprintf(stderr, "\r%*s\r", static_cast<int>(label_.size()) + 40, "");
     enabled_ = false;
   }
 

@@ -41,8 +41,8 @@ std::string GapsCell(const v1::ChannelResult& r) {
     frames += g.frame_count();
     if (!g.filled()) ++unfilled;
   }
-  std::string cell = absl::StrCat(r.gaps_size(), " (", frames, " fr) ",
-                                  r.gap_fill().empty() ? "?" : r.gap_fill());
+  std::string cell =
+      absl::StrCat(r.gaps_size(), " (", frames, " fr) ", r.gap_fill().empty() ? "?" : r.gap_fill());
   if (unfilled > 0 && r.gap_fill() != "none") absl::StrAppend(&cell, ", ", unfilled, " unfilled");
   return cell;
 }
@@ -88,9 +88,10 @@ std::string UnwrappedNote(const Results& results) {
   const std::string which = names.size() <= 6
                                 ? absl::StrJoin(names, ", ")
                                 : absl::StrCat(names.size(), " of ", results.size(), " channels");
-  return absl::StrCat("Unwrapped before smoothing, wrapped back after (rotations; "
-                      "--raw-rotations smooths them as given): ",
-                      which, ".\n");
+  return absl::StrCat(
+      "Unwrapped before smoothing, wrapped back after (rotations; "
+      "--raw-rotations smooths them as given): ",
+      which, ".\n");
 }
 
 }  // namespace
@@ -118,8 +119,8 @@ std::string ResultsTable(const Results& results) {
     std::vector<std::string> row = {
         r.name(), r.regularized() ? absl::StrCat(r.filter(), " (gap penalty)") : r.filter()};
     for (const OptionalColumn* c : fit) row.push_back(c->has(r) ? c->cell(r) : "-");
-    for (double v : {m.sm1_before(), m.sm1_after(), m.pct_sm1(), m.sm2_before(), m.sm2_after(),
-                     m.pct_sm2()}) {
+    for (double v :
+         {m.sm1_before(), m.sm1_after(), m.pct_sm1(), m.sm2_before(), m.sm2_after(), m.pct_sm2()}) {
       row.push_back(f(v));
     }
     row.push_back(absl::StrFormat("%.4g", m.rms_deviation()));

@@ -21,25 +21,27 @@ int RunSmooth(const Words& words) {
   std::vector<FlagSpec> specs = ConnectionFlags();
   for (FlagSpec& f : FilterFlags(FilterCall::kClip)) specs.push_back(std::move(f));
   for (FlagSpec& f : ClipInputFlags()) specs.push_back(std::move(f));
-  specs.push_back({"format", "bvh|amc|csv", "Format of OUT.", "OUT's extension, else IN's format", false});
+  specs.push_back(
+      {"format", "bvh|amc|csv", "Format of OUT.", "OUT's extension, else IN's format", false});
   specs.push_back({"json", "", "Print the summary as JSON instead of the table.", ""});
   specs.push_back({"strict", "", "Exit 1 when a channel needs review.", ""});
   ParsedCommand cmd;
   int code = 0;
-  if (!ParseCommand(words, specs,
-                    "Usage: smoothctl smooth IN OUT [flags]\n\n"
-                    "Smooths the mocap file IN (BVH, ASF/AMC or CSV) with smoothd's SmoothClip and\n"
-                    "writes OUT in IN's format (or the one OUT's extension names), keeping all that\n"
-                    "is not smoothed. Prints the per-channel metrics (SM1, SM2, their % change,\n"
-                    "deviation, review flag) and what the server chose or did per channel\n"
-                    "(control points, lambda and effective dof, the automatic choice, robust\n"
-                    "outliers, gaps and how they were filled). --derivatives 1|2 with a B-spline or\n"
-                    "P-spline also writes OUT.velocity.csv (and OUT.acceleration.csv), per second.\n\n"
-                    "Examples: smoothctl smooth 11_01.amc smooth.amc --filter bspline --control-points 100\n"
-                    "          smoothctl smooth 11_01.amc smooth.amc --control-points auto:sm1\n"
-                    "          smoothctl smooth clip.csv out.csv --filter butterworth --cutoff 6\n\n" +
-                        FilterParametersHelp(FilterCall::kClip),
-                    2, 2, cmd, code)) {
+  if (!ParseCommand(
+          words, specs,
+          "Usage: smoothctl smooth IN OUT [flags]\n\n"
+          "Smooths the mocap file IN (BVH, ASF/AMC or CSV) with smoothd's SmoothClip and\n"
+          "writes OUT in IN's format (or the one OUT's extension names), keeping all that\n"
+          "is not smoothed. Prints the per-channel metrics (SM1, SM2, their % change,\n"
+          "deviation, review flag) and what the server chose or did per channel\n"
+          "(control points, lambda and effective dof, the automatic choice, robust\n"
+          "outliers, gaps and how they were filled). --derivatives 1|2 with a B-spline or\n"
+          "P-spline also writes OUT.velocity.csv (and OUT.acceleration.csv), per second.\n\n"
+          "Examples: smoothctl smooth 11_01.amc smooth.amc --filter bspline --control-points 100\n"
+          "          smoothctl smooth 11_01.amc smooth.amc --control-points auto:sm1\n"
+          "          smoothctl smooth clip.csv out.csv --filter butterworth --cutoff 6\n\n" +
+              FilterParametersHelp(FilterCall::kClip),
+          2, 2, cmd, code)) {
     return code;
   }
   const Args& args = cmd.args;
@@ -67,7 +69,8 @@ int RunSmooth(const Words& words) {
 
   absl::StatusOr<Connection> connection = ConnectFromFlags(args);
   if (!connection.ok()) {
-    std::fprintf(stderr, "smoothctl smooth: %s\n", std::string(connection.status().message()).c_str());
+    std::fprintf(stderr, "smoothctl smooth: %s\n",
+                 std::string(connection.status().message()).c_str());
     return kExitUsage;
   }
   const std::string address = connection->address;
@@ -102,9 +105,10 @@ int RunSmooth(const Words& words) {
                 static_cast<long long>(clip->frames), static_cast<long long>(clip->channels.size()),
                 clip->frame_rate, out.c_str(), ResultsTable(result->summary.results()).c_str());
     if (result->summary.channels_needing_review() > 0) {
-      std::printf("%lld channel(s) may be over-smoothed (%%SM1 above the review threshold): "
-                  "check them, or smooth less (more control points, a smaller window).\n",
-                  static_cast<long long>(result->summary.channels_needing_review()));
+      std::printf(
+          "%lld channel(s) may be over-smoothed (%%SM1 above the review threshold): "
+          "check them, or smooth less (more control points, a smaller window).\n",
+          static_cast<long long>(result->summary.channels_needing_review()));
     }
   }
   if (args.Has("strict") && result->summary.channels_needing_review() > 0) return kExitNeedsReview;

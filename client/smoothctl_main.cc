@@ -16,11 +16,15 @@ struct Subcommand {
 };
 
 const Subcommand kSubcommands[] = {
-    {"smooth", smoothd::client::RunSmooth, "Smooth a mocap file (BVH, ASF/AMC, CSV) with SmoothClip."},
+    {"smooth", smoothd::client::RunSmooth,
+     "Smooth a mocap file (BVH, ASF/AMC, CSV) with SmoothClip."},
     {"stream", smoothd::client::RunStream, "Replay a mocap file through StreamFilter; latency."},
-    {"study", smoothd::client::RunStudy, "The paper's study on a clip's channel (Tables 4-7), and beyond."},
-    {"batch", smoothd::client::RunBatch, "Smooth a library of clips over every replica, in parallel."},
-    {"demo", smoothd::client::RunDemo, "The paper's noisy-sine case through the server (Tables 1-3)."},
+    {"study", smoothd::client::RunStudy,
+     "The paper's study on a clip's channel (Tables 4-7), and beyond."},
+    {"batch", smoothd::client::RunBatch,
+     "Smooth a library of clips over every replica, in parallel."},
+    {"demo", smoothd::client::RunDemo,
+     "The paper's noisy-sine case through the server (Tables 1-3)."},
     {"health", smoothd::client::RunHealth, "Is the server serving? (grpc.health.v1)"},
     {"capabilities", smoothd::client::RunCapabilities, "Filters, parameters, limits, version."},
 };

@@ -27,7 +27,8 @@ using Clock = std::chrono::steady_clock;
 double Percentile(std::vector<double> sorted, double q) {
   if (sorted.empty()) return 0;
   std::sort(sorted.begin(), sorted.end());
-  const size_t i = static_cast<size_t>(std::min<double>(sorted.size() - 1, q * (sorted.size() - 1) + 0.5));
+  const size_t i =
+      static_cast<size_t>(std::min<double>(sorted.size() - 1, q * (sorted.size() - 1) + 0.5));
   return sorted[i];
 }
 
@@ -39,22 +40,26 @@ int RunStream(const Words& words) {
   for (FlagSpec& f : ClipInputFlags()) specs.push_back(std::move(f));
   specs.push_back({"realtime", "", "Pace the frames at the clip's frame rate.", ""});
   specs.push_back({"frames-per-request", "N", "Frames in each request.", "1"});
-  specs.push_back({"format", "bvh|amc|csv", "Format of OUT.", "OUT's extension, else IN's format", false});
+  specs.push_back(
+      {"format", "bvh|amc|csv", "Format of OUT.", "OUT's extension, else IN's format", false});
   specs.push_back({"json", "", "Print the summary and latencies as JSON.", ""});
   specs.push_back({"strict", "", "Exit 1 when a channel needs review.", ""});
   ParsedCommand cmd;
   int code = 0;
-  if (!ParseCommand(words, specs,
-                    "Usage: smoothctl stream IN OUT [flags]\n\n"
-                    "Replays the mocap file IN as a live stream through smoothd's StreamFilter (a\n"
-                    "causal filter: kalman, one_euro, constant_velocity, moving_average with a\n"
-                    "trailing window, or none), writes the filtered frames to OUT, and reports each\n"
-                    "request's round-trip latency (p50, p95, p99, max). --realtime paces the frames\n"
-                    "at the clip's frame rate.\n\n"
-                    "Examples: smoothctl stream 11_01.amc live.amc --filter kalman --measurement-error 0.005\n"
-                    "          smoothctl stream 11_01.amc live.amc --filter 1euro --min-cutoff 1 --beta 2\n\n" +
-                        FilterParametersHelp(FilterCall::kStream),
-                    2, 2, cmd, code)) {
+  if (!ParseCommand(
+          words, specs,
+          "Usage: smoothctl stream IN OUT [flags]\n\n"
+          "Replays the mocap file IN as a live stream through smoothd's StreamFilter (a\n"
+          "causal filter: kalman, one_euro, constant_velocity, moving_average with a\n"
+          "trailing window, or none), writes the filtered frames to OUT, and reports each\n"
+          "request's round-trip latency (p50, p95, p99, max). --realtime paces the frames\n"
+          "at the clip's frame rate.\n\n"
+          "Examples: smoothctl stream 11_01.amc live.amc --filter kalman --measurement-error "
+          "0.005\n"
+          "          smoothctl stream 11_01.amc live.amc --filter 1euro --min-cutoff 1 --beta "
+          "2\n\n" +
+              FilterParametersHelp(FilterCall::kStream),
+          2, 2, cmd, code)) {
     return code;
   }
   const Args& args = cmd.args;
@@ -81,7 +86,8 @@ int RunStream(const Words& words) {
 
   absl::StatusOr<Connection> connection = ConnectFromFlags(args);
   if (!connection.ok()) {
-    std::fprintf(stderr, "smoothctl stream: %s\n", std::string(connection.status().message()).c_str());
+    std::fprintf(stderr, "smoothctl stream: %s\n",
+                 std::string(connection.status().message()).c_str());
     return kExitUsage;
   }
   const std::string address = connection->address;
@@ -109,7 +115,8 @@ int RunStream(const Words& words) {
       f->set_frame_count(count);
       f->mutable_samples()->Assign(clip->samples.begin() + first * width,
                                    clip->samples.begin() + (first + count) * width);
-      const int64_t now = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - start).count();
+      const int64_t now =
+          std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - start).count();
       f->set_timestamp(static_cast<double>(now) * 1e-9);
       sent_ns[static_cast<size_t>(r)].store(now);
       if (!stream->Write(request)) break;
@@ -130,7 +137,8 @@ int RunStream(const Words& words) {
       continue;
     }
     const v1::StreamFrames& f = response.frames();
-    const int64_t now = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - start).count();
+    const int64_t now =
+        std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - start).count();
     if (f.sequence() != latency_ms.size() && problem.empty()) {
       problem = absl::StrFormat("response %d carries sequence %d: out of order", latency_ms.size(),
                                 f.sequence());
@@ -148,7 +156,8 @@ int RunStream(const Words& words) {
     return kExitServer;
   }
   if (problem.empty() && output.size() != clip->samples.size()) {
-    problem = absl::StrFormat("%d samples came back for the %d sent", output.size(), clip->samples.size());
+    problem = absl::StrFormat("%d samples came back for the %d sent", output.size(),
+                              clip->samples.size());
   }
   if (!problem.empty()) {
     std::fprintf(stderr, "smoothctl stream: %s\n", problem.c_str());
@@ -170,11 +179,12 @@ int RunStream(const Words& words) {
                                 p50, p95, p99, max, latency_ms.size()));
     std::printf("%s", json.c_str());
   } else {
-    std::printf("%s: %lld frames x %zu channels streamed in %lld requests%s -> %s\n%s"
-                "round-trip latency per request: p50 %.3f ms, p95 %.3f ms, p99 %.3f ms, max %.3f ms\n",
-                in.c_str(), static_cast<long long>(frames), width, static_cast<long long>(requests),
-                realtime ? " (real time)" : "", out.c_str(), ResultsTable(summary.results()).c_str(),
-                p50, p95, p99, max);
+    std::printf(
+        "%s: %lld frames x %zu channels streamed in %lld requests%s -> %s\n%s"
+        "round-trip latency per request: p50 %.3f ms, p95 %.3f ms, p99 %.3f ms, max %.3f ms\n",
+        in.c_str(), static_cast<long long>(frames), width, static_cast<long long>(requests),
+        realtime ? " (real time)" : "", out.c_str(), ResultsTable(summary.results()).c_str(), p50,
+        p95, p99, max);
   }
   if (args.Has("strict") && summary.channels_needing_review() > 0) return kExitNeedsReview;
   return kExitOk;

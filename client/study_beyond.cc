@@ -50,7 +50,8 @@ std::string BeyondParameter(const v1::FilterSpec& spec, const v1::ChannelResult&
     case v1::FilterSpec::kBspline:
       if (spec.bspline().has_robust()) {
         return absl::StrFormat("%d outliers, %d iterations%s", r.robust().outliers(),
-                               r.robust().iterations(), r.robust().converged() ? "" : ", not converged");
+                               r.robust().iterations(),
+                               r.robust().converged() ? "" : ", not converged");
       }
       if (a.criterion() == "sm1_band") {
         return absl::StrFormat("m = %d, %s the %s %%SM1 band", r.control_points(),
@@ -108,8 +109,8 @@ std::vector<BeyondConfig> BeyondConfigs(int64_t valid_samples) {
   return configs;
 }
 
-StudyTable MakeBeyondTable(const std::vector<BeyondConfig>& configs,
-                           const v1::ClipSummary& summary, const v1::Capabilities& caps) {
+StudyTable MakeBeyondTable(const std::vector<BeyondConfig>& configs, const v1::ClipSummary& summary,
+                           const v1::Capabilities& caps) {
   StudyTable t;
   t.header = {"method", "parameter", "%SM1", "%SM2", "RMS dev", "review"};
   for (size_t k = 0; k < configs.size(); ++k) {
@@ -117,7 +118,8 @@ StudyTable MakeBeyondTable(const std::vector<BeyondConfig>& configs,
     const v1::ChannelMetrics& m = r.metrics();
     t.rows.push_back({configs[k].method, BeyondParameter(configs[k].filter, r, caps),
                       absl::StrFormat("%.2f", m.pct_sm1()), absl::StrFormat("%.2f", m.pct_sm2()),
-                      absl::StrFormat("%.4g", m.rms_deviation()), m.needs_review() ? "REVIEW" : "-"});
+                      absl::StrFormat("%.4g", m.rms_deviation()),
+                      m.needs_review() ? "REVIEW" : "-"});
   }
   return t;
 }

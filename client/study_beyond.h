@@ -39,8 +39,8 @@ inline constexpr char kBeyondTitle[] =
 
 // One row per configuration: method, the parameter it used (what the server chose, or its
 // defaults per `caps`), %SM1, %SM2, RMS deviation, review.
-StudyTable MakeBeyondTable(const std::vector<BeyondConfig>& configs,
-                           const v1::ClipSummary& summary, const v1::Capabilities& caps);
+StudyTable MakeBeyondTable(const std::vector<BeyondConfig>& configs, const v1::ClipSummary& summary,
+                           const v1::Capabilities& caps);
 
 }  // namespace smoothd::client
 

@@ -41,7 +41,8 @@ struct Config {
 std::vector<Config> PaperConfigs(int64_t valid_samples) {
   std::vector<Config> configs;
   for (const char* convention : {"paper", "textbook"}) {
-    const v1::Convention c = std::string(convention) == "paper" ? v1::CONVENTION_PAPER : v1::CONVENTION_TEXTBOOK;
+    const v1::Convention c =
+        std::string(convention) == "paper" ? v1::CONVENTION_PAPER : v1::CONVENTION_TEXTBOOK;
     for (auto [type, window, label] : {std::tuple{v1::WINDOW_TYPE_TRAILING, 2, "asym. 2"},
                                        std::tuple{v1::WINDOW_TYPE_TRAILING, 3, "asym. 3"},
                                        std::tuple{v1::WINDOW_TYPE_CENTERED, 3, "sym. 3"},
@@ -65,7 +66,8 @@ std::vector<Config> PaperConfigs(int64_t valid_samples) {
     configs.push_back(config);
   }
   for (const char* convention : {"paper", "textbook"}) {
-    const v1::Convention c = std::string(convention) == "paper" ? v1::CONVENTION_PAPER : v1::CONVENTION_TEXTBOOK;
+    const v1::Convention c =
+        std::string(convention) == "paper" ? v1::CONVENTION_PAPER : v1::CONVENTION_TEXTBOOK;
     for (double emea : {0.005, 0.01, 0.02}) {
       Config config{Method::kKalman, convention, absl::StrCat(emea), {}};
       config.filter.mutable_kalman()->set_measurement_error(emea);
@@ -78,9 +80,12 @@ std::vector<Config> PaperConfigs(int64_t valid_samples) {
 
 const char* MethodName(Method m) {
   switch (m) {
-    case Method::kMovingAverage: return "MA";
-    case Method::kBSpline: return "B-spline";
-    case Method::kKalman: return "Kalman";
+    case Method::kMovingAverage:
+      return "MA";
+    case Method::kBSpline:
+      return "B-spline";
+    case Method::kKalman:
+      return "Kalman";
   }
   return "";
 }
@@ -105,9 +110,12 @@ StudyTable MakeTable(int which, const std::vector<Config>& configs,
       const Config& c = configs[k];
       if (!c.convention.empty() && c.convention != convention) continue;
       const v1::ChannelMetrics& m = summary.results(static_cast<int>(k)).metrics();
-      const double v = which == 4 ? m.sm1_after() : which == 5 ? m.sm2_after()
-                       : which == 6 ? m.pct_sm1() : m.pct_sm2();
-      row.push_back(absl::StrCat(absl::StrFormat("%.2f", v), which == 6 && m.needs_review() ? "*" : ""));
+      const double v = which == 4   ? m.sm1_after()
+                       : which == 5 ? m.sm2_after()
+                       : which == 6 ? m.pct_sm1()
+                                    : m.pct_sm2();
+      row.push_back(
+          absl::StrCat(absl::StrFormat("%.2f", v), which == 6 && m.needs_review() ? "*" : ""));
     }
     t.rows.push_back(row);
   }
@@ -144,7 +152,8 @@ std::vector<double> Copies(const MocapClip& clip, size_t column, size_t copies) 
   const size_t width_in = clip.channels.size();
   std::vector<double> samples(static_cast<size_t>(clip.frames) * copies);
   for (size_t f = 0; f < static_cast<size_t>(clip.frames); ++f) {
-    for (size_t k = 0; k < copies; ++k) samples[f * copies + k] = clip.samples[f * width_in + column];
+    for (size_t k = 0; k < copies; ++k)
+      samples[f * copies + k] = clip.samples[f * width_in + column];
   }
   return samples;
 }
@@ -197,7 +206,9 @@ absl::Status WriteReport(const std::filesystem::path& dir, const std::string& cl
   };
   for (size_t k = 0; k < configs.size(); ++k) {
     const Config& c = configs[k];
-    if (c.convention == "textbook" && c.method != Method::kMovingAverage && c.method != Method::kKalman) continue;
+    if (c.convention == "textbook" && c.method != Method::kMovingAverage &&
+        c.method != Method::kKalman)
+      continue;
     plot(absl::StrCat(MethodName(c.method), " ", c.column,
                       c.convention.empty() ? "" : absl::StrCat(" (", c.convention, ")")),
          c.method == Method::kBSpline ? "#c0392b" : "#1f5fbf",
@@ -207,10 +218,11 @@ absl::Status WriteReport(const std::filesystem::path& dir, const std::string& cl
   if (!beyond.result.has_value()) {
     absl::StrAppend(&html, "<p>The server did not run them: ", HtmlEscape(beyond.error), "</p>\n");
   } else {
-    absl::StrAppend(&html,
-                    "<p>The parameter is what the server chose (m, lambda) or its default; RMS "
-                    "dev is in the channel's unit.</p>\n",
-                    HtmlTable(MakeBeyondTable(beyond.configs, beyond.result->summary, beyond.caps)));
+    absl::StrAppend(
+        &html,
+        "<p>The parameter is what the server chose (m, lambda) or its default; RMS "
+        "dev is in the channel's unit.</p>\n",
+        HtmlTable(MakeBeyondTable(beyond.configs, beyond.result->summary, beyond.caps)));
     for (size_t k = 0; k < beyond.configs.size(); ++k) {
       plot(beyond.configs[k].method, "#2e8b57",
            Column(*beyond.result, k, beyond.configs.size(), clip.frames));
@@ -219,7 +231,9 @@ absl::Status WriteReport(const std::filesystem::path& dir, const std::string& cl
   absl::StrAppend(&html, "</body></html>\n");
   std::ofstream out(dir / "index.html");
   out << html;
-  if (!out) return absl::InvalidArgumentError(absl::StrCat((dir / "index.html").string(), ": cannot write"));
+  if (!out)
+    return absl::InvalidArgumentError(
+        absl::StrCat((dir / "index.html").string(), ": cannot write"));
   return absl::OkStatus();
 }
 
@@ -228,26 +242,30 @@ absl::Status WriteReport(const std::filesystem::path& dir, const std::string& cl
 int RunStudy(const Words& words) {
   std::vector<FlagSpec> specs = ConnectionFlags();
   for (FlagSpec& f : ClipInputFlags()) specs.push_back(std::move(f));
-  specs.push_back({"channel", "NAME", "The channel to study.", "root.RZ if present, else the first", false});
-  specs.push_back({"report", "DIR", "Also write DIR/index.html with the tables and SVG figures.", ""});
-  specs.push_back({"review-threshold", "PCT", "%SM1 above which a result is starred.", "server default", false});
+  specs.push_back(
+      {"channel", "NAME", "The channel to study.", "root.RZ if present, else the first", false});
+  specs.push_back(
+      {"report", "DIR", "Also write DIR/index.html with the tables and SVG figures.", ""});
+  specs.push_back({"review-threshold", "PCT", "%SM1 above which a result is starred.",
+                   "server default", false});
   ParsedCommand cmd;
   int code = 0;
-  if (!ParseCommand(words, specs,
-                    "Usage: smoothctl study IN [--channel NAME] [--report DIR] [flags]\n\n"
-                    "Runs the paper's study (Section 3.2) on one channel of any clip: moving average\n"
-                    "(asym. 2, 3; sym. 3, 5), cubic B-spline (n, 200, 100, 50, 25 control points,\n"
-                    "clipped to the clip) and Kalman (Emea 0.005, 0.01, 0.02), in the paper's\n"
-                    "convention and the textbook one, and prints Tables 4-7 for it. On CMU 11_01\n"
-                    "root.RZ the paper-convention moving-average columns equal the paper's.\n\n"
-                    "Then, beyond the paper, the service's other methods on the same channel, each\n"
-                    "with its automatic or default parameters: B-spline with m chosen by GCV and by\n"
-                    "the paper's %SM1 band, P-spline and Whittaker (lambda by GCV), Butterworth\n"
-                    "(6 Hz), Savitzky-Golay, 1-euro (offline), constant-velocity RTS, and a robust\n"
-                    "(Huber) B-spline: the parameter used, %SM1, %SM2, RMS deviation, review flag.\n"
-                    "Everything is computed by the server (SmoothClip).\n\n"
-                    "Example: smoothctl study 11_01.amc --channel root.RZ --report study/\n",
-                    1, 1, cmd, code)) {
+  if (!ParseCommand(
+          words, specs,
+          "Usage: smoothctl study IN [--channel NAME] [--report DIR] [flags]\n\n"
+          "Runs the paper's study (Section 3.2) on one channel of any clip: moving average\n"
+          "(asym. 2, 3; sym. 3, 5), cubic B-spline (n, 200, 100, 50, 25 control points,\n"
+          "clipped to the clip) and Kalman (Emea 0.005, 0.01, 0.02), in the paper's\n"
+          "convention and the textbook one, and prints Tables 4-7 for it. On CMU 11_01\n"
+          "root.RZ the paper-convention moving-average columns equal the paper's.\n\n"
+          "Then, beyond the paper, the service's other methods on the same channel, each\n"
+          "with its automatic or default parameters: B-spline with m chosen by GCV and by\n"
+          "the paper's %SM1 band, P-spline and Whittaker (lambda by GCV), Butterworth\n"
+          "(6 Hz), Savitzky-Golay, 1-euro (offline), constant-velocity RTS, and a robust\n"
+          "(Huber) B-spline: the parameter used, %SM1, %SM2, RMS deviation, review flag.\n"
+          "Everything is computed by the server (SmoothClip).\n\n"
+          "Example: smoothctl study 11_01.amc --channel root.RZ --report study/\n",
+          1, 1, cmd, code)) {
     return code;
   }
   const Args& args = cmd.args;
@@ -264,10 +282,12 @@ int RunStudy(const Words& words) {
       return std::find_if(clip->channels.begin(), clip->channels.end(),
                           [&](const MocapChannel& c) { return c.name == name; });
     };
-    if (channel.empty()) channel = named("root.RZ") != clip->channels.end() ? "root.RZ" : clip->channels[0].name;
+    if (channel.empty())
+      channel = named("root.RZ") != clip->channels.end() ? "root.RZ" : clip->channels[0].name;
     auto it = named(channel);
     if (it == clip->channels.end()) {
-      std::fprintf(stderr, "smoothctl study: --channel \"%s\": %s has no such channel (it has %s, ...)\n",
+      std::fprintf(stderr,
+                   "smoothctl study: --channel \"%s\": %s has no such channel (it has %s, ...)\n",
                    channel.c_str(), in.c_str(), clip->channels[0].name.c_str());
       return kExitUsage;
     }
@@ -276,7 +296,9 @@ int RunStudy(const Words& words) {
   const size_t width_in = clip->channels.size();
   int64_t valid = 0;
   for (int64_t f = 0; f < clip->frames; ++f) {
-    if (clip->samples[static_cast<size_t>(f) * width_in + column] == clip->samples[static_cast<size_t>(f) * width_in + column]) ++valid;
+    if (clip->samples[static_cast<size_t>(f) * width_in + column] ==
+        clip->samples[static_cast<size_t>(f) * width_in + column])
+      ++valid;
   }
   std::optional<double> review_threshold;
   if (args.Has("review-threshold")) {
@@ -297,7 +319,8 @@ int RunStudy(const Words& words) {
 
   absl::StatusOr<Connection> connection = ConnectFromFlags(args);
   if (!connection.ok()) {
-    std::fprintf(stderr, "smoothctl study: %s\n", std::string(connection.status().message()).c_str());
+    std::fprintf(stderr, "smoothctl study: %s\n",
+                 std::string(connection.status().message()).c_str());
     return kExitUsage;
   }
   const std::string address = connection->address;
@@ -323,16 +346,20 @@ int RunStudy(const Words& words) {
     beyond.error = std::string(more.status().message());
   }
   std::printf("Study of %s, channel %s: %lld frames at %g Hz (smoothd at %s)\n", in.c_str(),
-              channel.c_str(), static_cast<long long>(clip->frames), clip->frame_rate, address.c_str());
+              channel.c_str(), static_cast<long long>(clip->frames), clip->frame_rate,
+              address.c_str());
   for (int which = 4; which <= 7; ++which) {
     std::printf("\n%s\n%s", kTitles[which - 4],
                 TextOf(MakeTable(which, configs, result->summary)).c_str());
   }
   std::printf("\nThe B-spline has one convention: its columns are the same in both rows.\n");
   for (size_t k = 0; k < configs.size(); ++k) {
-    if (configs[k].method == Method::kBSpline && result->summary.results(static_cast<int>(k)).regularized()) {
-      std::printf("B-spline %s: the plain fit was singular (uniform knots, m close to n); the gap "
-                  "penalty kept it well-posed.\n", configs[k].column.c_str());
+    if (configs[k].method == Method::kBSpline &&
+        result->summary.results(static_cast<int>(k)).regularized()) {
+      std::printf(
+          "B-spline %s: the plain fit was singular (uniform knots, m close to n); the gap "
+          "penalty kept it well-posed.\n",
+          configs[k].column.c_str());
     }
   }
   if (beyond.result.has_value()) {
@@ -340,8 +367,9 @@ int RunStudy(const Words& words) {
                 TextOf(MakeBeyondTable(beyond.configs, beyond.result->summary, beyond.caps),
                        /*left_column=*/1)  // The parameter: words.
                     .c_str());
-    std::printf("\nThe parameter is what the server chose (m, lambda) or its default; RMS dev is "
-                "in the channel's unit.\n");
+    std::printf(
+        "\nThe parameter is what the server chose (m, lambda) or its default; RMS dev is "
+        "in the channel's unit.\n");
   } else {
     std::fprintf(stderr, "smoothctl study: beyond the paper: %s (server %s)\n",
                  beyond.error.c_str(), address.c_str());

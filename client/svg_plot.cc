@@ -14,11 +14,20 @@ std::string Escape(const std::string& text) {
   std::string out;
   for (char c : text) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -73,23 +82,26 @@ std::string LinePlotSvg(const PlotOptions& o, const std::vector<PlotSeries>& ser
       "fill=\"white\"/>\n<text x=\"%g\" y=\"17\" font-size=\"13\">%s</text>\n",
       o.width, o.height, o.width, o.height, left, Escape(o.title));
   for (double t : Ticks(lo, hi)) {
-    absl::StrAppendFormat(&svg,
-                          "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"#e4e4e4\"/>"
-                          "<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"end\">%g</text>\n",
-                          left, py(t), left + plot_w, py(t), left - 5, py(t) + 4, t);
+    absl::StrAppendFormat(
+        &svg,
+        "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"#e4e4e4\"/>"
+        "<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"end\">%g</text>\n",
+        left, py(t), left + plot_w, py(t), left - 5, py(t) + 4, t);
   }
   for (double t : Ticks(x0, x1)) {
-    absl::StrAppendFormat(&svg,
-                          "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"#e4e4e4\"/>"
-                          "<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">%g</text>\n",
-                          px(t), top, px(t), top + plot_h, px(t), top + plot_h + 15, t);
+    absl::StrAppendFormat(
+        &svg,
+        "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"#e4e4e4\"/>"
+        "<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">%g</text>\n",
+        px(t), top, px(t), top + plot_h, px(t), top + plot_h + 15, t);
   }
-  absl::StrAppendFormat(&svg,
-                        "<rect x=\"%g\" y=\"%g\" width=\"%g\" height=\"%g\" fill=\"none\" "
-                        "stroke=\"#888\"/>\n<text x=\"%g\" y=\"%d\" text-anchor=\"middle\">%s</text>\n"
-                        "<text transform=\"translate(14 %g) rotate(-90)\" text-anchor=\"middle\">%s</text>\n",
-                        left, top, plot_w, plot_h, left + plot_w / 2, o.height - 8,
-                        Escape(o.x_label), top + plot_h / 2, Escape(o.y_label));
+  absl::StrAppendFormat(
+      &svg,
+      "<rect x=\"%g\" y=\"%g\" width=\"%g\" height=\"%g\" fill=\"none\" "
+      "stroke=\"#888\"/>\n<text x=\"%g\" y=\"%d\" text-anchor=\"middle\">%s</text>\n"
+      "<text transform=\"translate(14 %g) rotate(-90)\" text-anchor=\"middle\">%s</text>\n",
+      left, top, plot_w, plot_h, left + plot_w / 2, o.height - 8, Escape(o.x_label),
+      top + plot_h / 2, Escape(o.y_label));
   for (size_t k = 0; k < series.size(); ++k) {
     const PlotSeries& s = series[k];
     std::string points;
@@ -106,8 +118,8 @@ std::string LinePlotSvg(const PlotOptions& o, const std::vector<PlotSeries>& ser
         flush();
         continue;
       }
-      absl::StrAppendFormat(&points, "%.1f,%.1f ", px(o.x_start + o.x_step * static_cast<double>(i)),
-                            py(s.values[i]));
+      absl::StrAppendFormat(&points, "%.1f,%.1f ",
+                            px(o.x_start + o.x_step * static_cast<double>(i)), py(s.values[i]));
     }
     flush();
     const double ly = top + 14 + 14 * static_cast<double>(k);

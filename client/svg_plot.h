@@ -8,8 +8,8 @@
 namespace smoothd::client {
 
 struct PlotSeries {
-  std::string label;  // Legend text.
-  std::string color;  // Any SVG color.
+  std::string label;           // Legend text.
+  std::string color;           // Any SVG color.
   std::vector<double> values;  // One per x step; NaN breaks the line.
   double stroke_width = 1.2;
 };

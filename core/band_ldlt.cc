@@ -17,8 +17,8 @@ std::optional<BandLdlt> BandLdlt::Factor(std::vector<double> band, int64_t n, in
     if (!(pivot > pivot_floor)) return std::nullopt;
     const int64_t reach = std::min<int64_t>(w, n - 1 - j);
     for (int64_t d = 1; d <= reach; ++d) {
-      const double l = column[d] / pivot;  // L(j + d, j).
-      double* target = a + (j + d) * stride;  // Column j + d.
+      const double l = column[d] / pivot;                                   // L(j + d, j).
+      double* target = a + (j + d) * stride;                                // Column j + d.
       for (int64_t e = d; e <= reach; ++e) target[e - d] -= l * column[e];  // A(j+e, j+d) -= L D L.
     }
     for (int64_t d = 1; d <= reach; ++d) column[d] /= pivot;

@@ -41,7 +41,8 @@ class BandLdlt {
   std::vector<double> InverseBand() const;
 
  private:
-  BandLdlt(std::vector<double> factor, int64_t n, int w) : factor_(std::move(factor)), n_(n), w_(w) {}
+  BandLdlt(std::vector<double> factor, int64_t n, int w)
+      : factor_(std::move(factor)), n_(n), w_(w) {}
 
   // factor_[j * (w + 1)] = D(j); factor_[j * (w + 1) + d] = L(j + d, j) for d >= 1.
   std::vector<double> factor_;

@@ -122,7 +122,8 @@ std::optional<BandLdlt> BandQr::Ldlt(double pivot_floor) const {
   if (!FullRank(pivot_floor)) return std::nullopt;
   const int64_t stride = w_ + 1;
   std::vector<double> factor(u_);
-  for (int64_t j = 0; j < n_; ++j) factor[static_cast<size_t>(j * stride)] = d_[static_cast<size_t>(j)];
+  for (int64_t j = 0; j < n_; ++j)
+    factor[static_cast<size_t>(j * stride)] = d_[static_cast<size_t>(j)];
   return BandLdlt::FromFactor(std::move(factor), n_, w_);
 }
 

@@ -129,7 +129,11 @@ class GcvSearch final : public Search {
 class BandSearch final : public Search {
  public:
   BandSearch(int64_t lowest, int64_t highest, double min_pct, double max_pct)
-      : a_(lowest), c_(highest), lowest_(lowest), highest_(highest), min_pct_(min_pct),
+      : a_(lowest),
+        c_(highest),
+        lowest_(lowest),
+        highest_(highest),
+        min_pct_(min_pct),
         max_pct_(max_pct) {}
 
   std::optional<int64_t> Next() override {
@@ -151,7 +155,8 @@ class BandSearch final : public Search {
         scanning_ = true;
         for (int64_t m = lowest_; m < highest_;) {
           scan_.push_back(m);
-          m = std::max(m + 1, static_cast<int64_t>(std::llround(static_cast<double>(m) * kScanRatio)));
+          m = std::max(m + 1,
+                       static_cast<int64_t>(std::llround(static_cast<double>(m) * kScanRatio)));
         }
         scan_.push_back(highest_);
         continue;

@@ -10,7 +10,8 @@ namespace smoothd {
 KnotVector::KnotVector(int degree, std::vector<double> knots, bool uniform)
     : degree_(degree), knots_(std::move(knots)), uniform_(uniform) {
   const int64_t spans = control_points() - degree_;
-  if (uniform_ && end() > start()) inverse_spacing_ = static_cast<double>(spans) / (end() - start());
+  if (uniform_ && end() > start())
+    inverse_spacing_ = static_cast<double>(spans) / (end() - start());
 }
 
 KnotVector KnotVector::ClampedUniform(int degree, int64_t control_points, double start,
@@ -21,7 +22,8 @@ KnotVector KnotVector::ClampedUniform(int degree, int64_t control_points, double
   // As numpy.linspace computes it, so the knots equal scipy's bit for bit.
   const double step = (end - start) / static_cast<double>(spans);
   for (int64_t k = 0; k <= spans; ++k) {
-    knots[static_cast<size_t>(degree + k)] = k == spans ? end : start + static_cast<double>(k) * step;
+    knots[static_cast<size_t>(degree + k)] =
+        k == spans ? end : start + static_cast<double>(k) * step;
   }
   for (int i = 0; i < degree; ++i) knots[knots.size() - 1 - static_cast<size_t>(i)] = end;
   return KnotVector(degree, std::move(knots), /*uniform=*/true);

@@ -81,7 +81,8 @@ std::optional<PenalizedSolution> SolvePenalized(const BSplineDesign& design,
   // The floor is relative to the data's diagonal, not the penalized one: the pivots that carry
   // the penalty's null space (the fitted polynomial) depend on the data only.
   double max_diagonal = 0.0;
-  for (int64_t i = 0; i < m; ++i) max_diagonal = std::max(max_diagonal, gram[static_cast<size_t>(i * (w + 1))]);
+  for (int64_t i = 0; i < m; ++i)
+    max_diagonal = std::max(max_diagonal, gram[static_cast<size_t>(i * (w + 1))]);
   std::optional<BandLdlt> solver =
       BandLdlt::Factor(system, m, w, BSplineParams::kSingularPivot * max_diagonal);
   if (!solver.has_value()) return std::nullopt;
@@ -94,7 +95,8 @@ std::optional<PenalizedSolution> SolvePenalized(const BSplineDesign& design,
     double trace = 0.0;
     for (int64_t j = 0; j < m; ++j) {
       for (int d = 0; d <= w && j + d < m; ++d) {
-        const double product = z[static_cast<size_t>(j * (w + 1) + d)] * gram[static_cast<size_t>(j * (w + 1) + d)];
+        const double product =
+            z[static_cast<size_t>(j * (w + 1) + d)] * gram[static_cast<size_t>(j * (w + 1) + d)];
         trace += d == 0 ? product : 2.0 * product;
       }
     }

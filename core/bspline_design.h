@@ -54,8 +54,9 @@ class BSplineDesign {
 // kSingularPivot of the largest diagonal entry of B^T W B). The penalty is on the clamped
 // coefficients, whose spacing is uneven near the ends: a tiny regularizer, not a smoother
 // (pspline.h penalizes Eilers & Marx's extended-knot coefficients, which keep a polynomial of
-// degree < order unchanged; bspline_fit.h's gap penalties act on the curve itself). With `hat_diagonal_trace`, also returns
-// trace((B^T W B + lambda P)^-1 B^T W B): the effective degrees of freedom, for GCV.
+// degree < order unchanged; bspline_fit.h's gap penalties act on the curve itself). With
+// `hat_diagonal_trace`, also returns trace((B^T W B + lambda P)^-1 B^T W B): the effective degrees
+// of freedom, for GCV.
 struct PenalizedSolution {
   std::vector<double> coefficients;
   double effective_dof = 0.0;  // Only when asked for.

@@ -125,7 +125,7 @@ bool GapsLeaveAKnotSpanEmpty(const KnotVector& knots, int64_t frames, double fra
     const int64_t end = gap.first + gap.count;  // One past the gap.
     int64_t low = span_of(gap.first), high = span_of(end - 1);
     if (gap.first > 0 && span_of(gap.first - 1) == low) ++low;  // Shared with a sample before.
-    if (end < frames && span_of(end) == high) --high;            // Shared with a sample after.
+    if (end < frames && span_of(end) == high) --high;           // Shared with a sample after.
     if (low <= high) return true;
   }
   return false;
@@ -208,9 +208,9 @@ absl::Status BSplineAccumulator::AddFrames(absl::Span<const double> chunk) {
   }
   const int64_t count = static_cast<int64_t>(chunk.size()) / channels_;
   if (next_frame_ + count > frames_) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "chunk brings the clip to %d frames, more than the %d declared", next_frame_ + count,
-        frames_));
+    return absl::InvalidArgumentError(
+        absl::StrFormat("chunk brings the clip to %d frames, more than the %d declared",
+                        next_frame_ + count, frames_));
   }
   const int p = params_.degree;
   const int64_t width = channels_;
@@ -265,14 +265,15 @@ absl::Status BSplineAccumulator::AddFrames(absl::Span<const double> chunk) {
 
 absl::StatusOr<BSplineFit> BSplineAccumulator::Solve() const {
   if (next_frame_ != frames_) {
-    return absl::FailedPreconditionError(absl::StrFormat(
-        "clip has %d frames of the %d declared", next_frame_, frames_));
+    return absl::FailedPreconditionError(
+        absl::StrFormat("clip has %d frames of the %d declared", next_frame_, frames_));
   }
   const int p = params_.degree;
   const int64_t m = params_.control_points;
   std::vector<int64_t> valid_count(static_cast<size_t>(channels_), frames_);
   for (int64_t c = 0; c < channels_; ++c) {
-    for (const Gap& gap : gaps_[static_cast<size_t>(c)]) valid_count[static_cast<size_t>(c)] -= gap.count;
+    for (const Gap& gap : gaps_[static_cast<size_t>(c)])
+      valid_count[static_cast<size_t>(c)] -= gap.count;
   }
   for (int64_t c = 0; c < channels_; ++c) {
     const int64_t valid = valid_count[static_cast<size_t>(c)];
@@ -331,8 +332,8 @@ absl::StatusOr<BSplineFit> BSplineAccumulator::Solve() const {
               band[static_cast<size_t>(j * (p + 1) + d)];
         }
       }
-      solver = BandLdlt::Factor(std::move(system), m, w,
-                                BSplineParams::kSingularPivot * penalty.lambda);
+      solver =
+          BandLdlt::Factor(std::move(system), m, w, BSplineParams::kSingularPivot * penalty.lambda);
       if (!solver.has_value()) {
         return absl::InternalError(absl::StrFormat(
             "bspline: the penalized normal matrix of channel %d is singular", members.front()));
@@ -347,11 +348,14 @@ absl::StatusOr<BSplineFit> BSplineAccumulator::Solve() const {
     } else {
       gathered.resize(static_cast<size_t>(m * k));
       for (int64_t i = 0; i < m; ++i) {
-        for (int64_t j = 0; j < k; ++j) gathered[static_cast<size_t>(i * k + j)] = rhs_(i, members[static_cast<size_t>(j)]);
+        for (int64_t j = 0; j < k; ++j)
+          gathered[static_cast<size_t>(i * k + j)] = rhs_(i, members[static_cast<size_t>(j)]);
       }
       solver->Solve(gathered.data(), k);
       for (int64_t i = 0; i < m; ++i) {
-        for (int64_t j = 0; j < k; ++j) coefficients(i, members[static_cast<size_t>(j)]) = gathered[static_cast<size_t>(i * k + j)];
+        for (int64_t j = 0; j < k; ++j)
+          coefficients(i, members[static_cast<size_t>(j)]) =
+              gathered[static_cast<size_t>(i * k + j)];
       }
     }
     // |y - B x|^2 = y^T y - 2 x^T (B^T y) + x^T G x per channel, clamped at 0 against
@@ -372,8 +376,8 @@ absl::StatusOr<BSplineFit> BSplineAccumulator::Solve() const {
     for (int64_t j = 0; j < k; ++j) {
       const size_t c = static_cast<size_t>(members[static_cast<size_t>(j)]);
       fit.regularized[c] = regularized;
-      const double rss = sum_squares_[c] - 2.0 * cross[static_cast<size_t>(j)] +
-                         quadratic[static_cast<size_t>(j)];
+      const double rss =
+          sum_squares_[c] - 2.0 * cross[static_cast<size_t>(j)] + quadratic[static_cast<size_t>(j)];
       fit.residual_rms[c] = std::sqrt(std::max(0.0, rss) / static_cast<double>(valid_count[c]));
     }
     ++fit.factorizations;

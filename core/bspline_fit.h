@@ -52,8 +52,8 @@
 namespace smoothd {
 
 struct BSplineParams {
-  int degree = 3;               // p; the paper uses cubic splines (Tables 2 and 4-7: p = 3).
-  int64_t control_points = 0;   // m, required: p + 1 <= m <= valid samples of every channel.
+  int degree = 3;              // p; the paper uses cubic splines (Tables 2 and 4-7: p = 3).
+  int64_t control_points = 0;  // m, required: p + 1 <= m <= valid samples of every channel.
   // Relative weight of the floor penalty lambda |D2 P|^2 of a regularized fit (see the top):
   // small enough to leave data-rich spans alone (changes there are ~1e-6 relative).
   double gap_penalty = 1e-6;

@@ -32,7 +32,10 @@ class ChannelIrls {
  public:
   ChannelIrls(const BSplineDesign& design, std::vector<double> y, const BSplineParams& params,
               std::vector<Gap> gaps, double frame_rate)
-      : design_(design), y_(std::move(y)), params_(params), gaps_(std::move(gaps)),
+      : design_(design),
+        y_(std::move(y)),
+        params_(params),
+        gaps_(std::move(gaps)),
         frame_rate_(frame_rate) {
     valid_.resize(y_.size());
     for (size_t f = 0; f < y_.size(); ++f) {

@@ -17,9 +17,9 @@ absl::Status ValidateClipShape(int64_t frames, int64_t channels, double frame_ra
         absl::StrFormat("clip.channels = %d: a clip needs at least one channel", channels));
   }
   if (!(frame_rate >= kMinFrameRate && frame_rate <= kMaxFrameRate)) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "clip.frame_rate = %g: must be between %g and %g frames per second", frame_rate,
-        kMinFrameRate, kMaxFrameRate));
+    return absl::InvalidArgumentError(
+        absl::StrFormat("clip.frame_rate = %g: must be between %g and %g frames per second",
+                        frame_rate, kMinFrameRate, kMaxFrameRate));
   }
   return absl::OkStatus();
 }
@@ -27,7 +27,8 @@ absl::Status ValidateClipShape(int64_t frames, int64_t channels, double frame_ra
 absl::Status InfiniteSampleError(int64_t frame, int64_t channel, double value) {
   return absl::InvalidArgumentError(absl::StrFormat(
       "clip sample at frame %d, channel %d is %s: samples must be finite (NaN marks a missing "
-      "sample)", frame, channel, value > 0 ? "+Inf" : "-Inf"));
+      "sample)",
+      frame, channel, value > 0 ? "+Inf" : "-Inf"));
 }
 
 absl::Status ValidateClip(const ClipView& clip) {
@@ -59,9 +60,9 @@ absl::Status ValidateClip(const ClipView& clip) {
   }
   for (int64_t c = 0; c < clip.channels; ++c) {
     if (!has_valid[static_cast<size_t>(c)]) {
-      return absl::InvalidArgumentError(absl::StrFormat(
-          "clip channel %d has no valid sample: every one of its %d samples is NaN", c,
-          clip.frames));
+      return absl::InvalidArgumentError(
+          absl::StrFormat("clip channel %d has no valid sample: every one of its %d samples is NaN",
+                          c, clip.frames));
     }
   }
   return absl::OkStatus();

@@ -43,7 +43,8 @@ void ContinueEnds(int order, int64_t first, int64_t last, int64_t width, absl::S
     for (int64_t c = 0; c < width; ++c) {
       double sum = 0.0;
       for (int e = 0; e < order; ++e)
-        sum += lagrange[static_cast<std::size_t>(e)] * rows[static_cast<std::size_t>((from + e) * width + c)];
+        sum += lagrange[static_cast<std::size_t>(e)] *
+               rows[static_cast<std::size_t>((from + e) * width + c)];
       rows[static_cast<std::size_t>(j * width + c)] = sum;
     }
   }

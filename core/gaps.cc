@@ -46,7 +46,8 @@ void FillGapsLinear(double* samples, int64_t frames, int64_t stride) {
 
 FrameMatrix FilledLinear(const ClipView& clip) {
   FrameMatrix out = clip.matrix();
-  for (int64_t c = 0; c < clip.channels; ++c) FillGapsLinear(out.data() + c, clip.frames, clip.channels);
+  for (int64_t c = 0; c < clip.channels; ++c)
+    FillGapsLinear(out.data() + c, clip.frames, clip.channels);
   return out;
 }
 

@@ -43,8 +43,8 @@ absl::Status ValidateKalmanParams(const KalmanParams& params) {
     return s;
   }
   if (params.initial_estimate.has_value() && !std::isfinite(*params.initial_estimate)) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "kalman.initial_estimate = %g: must be finite", *params.initial_estimate));
+    return absl::InvalidArgumentError(
+        absl::StrFormat("kalman.initial_estimate = %g: must be finite", *params.initial_estimate));
   }
   return absl::OkStatus();
 }
@@ -113,8 +113,8 @@ absl::StatusOr<FrameMatrix> KalmanFilterClip(const ClipView& clip, const KalmanP
   const bool textbook = params.convention == KalmanConvention::kTextbook;
   const double r = params.measurement_error, q = params.process_noise,
                qa = params.adaptive_process_noise;
-  const double paper_gain = params.EffectiveInitialEstimateError() /
-                            (params.EffectiveInitialEstimateError() + r);
+  const double paper_gain =
+      params.EffectiveInitialEstimateError() / (params.EffectiveInitialEstimateError() + r);
   FrameMatrix out(clip.frames, channels);
   double* est = estimate.data();
   double* err = error.data();
@@ -130,7 +130,8 @@ absl::StatusOr<FrameMatrix> KalmanFilterClip(const ClipView& clip, const KalmanP
           o[c] = internal::TextbookKalmanStep(y[c], r, q, qa, est[c], err[c], gain);
         }
       } else {
-        for (int64_t c = 0; c < channels; ++c) o[c] = internal::PaperKalmanStep(y[c], paper_gain, est[c]);
+        for (int64_t c = 0; c < channels; ++c)
+          o[c] = internal::PaperKalmanStep(y[c], paper_gain, est[c]);
       }
       continue;
     }

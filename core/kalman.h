@@ -14,7 +14,8 @@ enum class KalmanConvention {
   // Eqs. 6-8 with process noise in Eq. 8:
   //   Eest = (1 - KG) Eest + q + q_adaptive |EST_t - EST_{t-1}|,
   // the constant q of the random-walk model (the standard Kalman prediction P += Q, here folded
-  // into the update) and the adaptive term of the widely used SimpleKalmanFilter form. Without it (pure Eqs. 6-8) the
+  // into the update) and the adaptive term of the widely used SimpleKalmanFilter form. Without it
+  // (pure Eqs. 6-8) the
   // gain decays to zero and the output freezes, which is not what the paper's figures show.
   // With q > 0 the gain settles at K, the root of q = K^2 Emea / (1 - K).
   kTextbook,

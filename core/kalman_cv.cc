@@ -17,8 +17,8 @@ constexpr double kMaxWholeFrames = 9007199254740992.0;  // 2^53: every count bel
 
 absl::Status CheckRange(const char* field, double v, double lo, double hi) {
   if (v >= lo && v <= hi) return absl::OkStatus();  // False for NaN.
-  return absl::InvalidArgumentError(
-      absl::StrFormat("constant_velocity.%s = %g: must be a finite number in [%g, %g]", field, v, lo, hi));
+  return absl::InvalidArgumentError(absl::StrFormat(
+      "constant_velocity.%s = %g: must be a finite number in [%g, %g]", field, v, lo, hi));
 }
 
 // The constants of one frame step (dt = 1 / frame_rate) that the backward pass uses.
@@ -101,9 +101,9 @@ absl::Status ConstantVelocityKalman::Restore(const State& s) {
   if (s.started && !s.velocity_known &&
       !(s.frames_since_first >= 0.0 && s.frames_since_first < kMaxWholeFrames &&
         std::floor(s.frames_since_first) == s.frames_since_first)) {
-    return absl::InvalidArgumentError(
-        absl::StrFormat("constant_velocity state: frames_since_first = %g: must be a whole number >= 0",
-                        s.frames_since_first));
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "constant_velocity state: frames_since_first = %g: must be a whole number >= 0",
+        s.frames_since_first));
   }
   position_ = s.position;
   velocity_ = s.velocity;

@@ -8,12 +8,12 @@
 namespace smoothd::internal {
 
 // Textbook convention: returns the new estimate; updates estimate, error and gain.
-inline double TextbookKalmanStep(double measurement, double measurement_error,
-                                 double process_noise, double adaptive_process_noise,
-                                 double& estimate, double& error, double& gain) {
-  gain = error / (error + measurement_error);                     // Eq. 6.
+inline double TextbookKalmanStep(double measurement, double measurement_error, double process_noise,
+                                 double adaptive_process_noise, double& estimate, double& error,
+                                 double& gain) {
+  gain = error / (error + measurement_error);  // Eq. 6.
   const double previous = estimate;
-  estimate = previous + gain * (measurement - previous);          // Eq. 7.
+  estimate = previous + gain * (measurement - previous);  // Eq. 7.
   error = (1.0 - gain) * error + process_noise +
           adaptive_process_noise * std::abs(estimate - previous);  // Eq. 8, with process noise.
   return estimate;

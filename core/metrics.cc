@@ -79,9 +79,9 @@ absl::StatusOr<std::vector<ChannelMetrics>> ComputeMetrics(const ClipView& befor
                                                            const ClipView& after,
                                                            const ReviewThresholds& thresholds) {
   if (before.frames != after.frames || before.channels != after.channels) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "metrics: output shape %d x %d differs from input shape %d x %d", after.frames,
-        after.channels, before.frames, before.channels));
+    return absl::InvalidArgumentError(
+        absl::StrFormat("metrics: output shape %d x %d differs from input shape %d x %d",
+                        after.frames, after.channels, before.frames, before.channels));
   }
   std::vector<MetricsAccumulator> acc(static_cast<size_t>(before.channels));
   for (int64_t f = 0; f < before.frames; ++f) {

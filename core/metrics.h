@@ -18,17 +18,17 @@ struct ReviewThresholds {
 };
 
 struct ChannelMetrics {
-  double sm1_before = 0.0;  // SM10, Eq. 9 on the input.
-  double sm2_before = 0.0;  // SM20, Eq. 11 on the input.
-  double sm1_after = 0.0;   // SM11, Eq. 9 on the output.
-  double sm2_after = 0.0;   // SM21, Eq. 11 on the output.
-  double pct_sm1 = 0.0;     // Eq. 10; 0 when SM10 = 0.
-  double pct_sm2 = 0.0;     // Eq. 12; 0 when SM20 = 0.
-  double rms_deviation = 0.0;      // sqrt(mean((out - in)^2)) over the valid input samples.
-  double max_abs_deviation = 0.0;  // max |out - in| over the valid input samples.
+  double sm1_before = 0.0;            // SM10, Eq. 9 on the input.
+  double sm2_before = 0.0;            // SM20, Eq. 11 on the input.
+  double sm1_after = 0.0;             // SM11, Eq. 9 on the output.
+  double sm2_after = 0.0;             // SM21, Eq. 11 on the output.
+  double pct_sm1 = 0.0;               // Eq. 10; 0 when SM10 = 0.
+  double pct_sm2 = 0.0;               // Eq. 12; 0 when SM20 = 0.
+  double rms_deviation = 0.0;         // sqrt(mean((out - in)^2)) over the valid input samples.
+  double max_abs_deviation = 0.0;     // max |out - in| over the valid input samples.
   bool has_max_abs_deviation = true;  // False when only the RMS was known (SetResidualRms).
-  int64_t valid_samples = 0;       // Input samples that are not NaN.
-  bool needs_review = false;       // pct_sm1 > ReviewThresholds::max_pct_sm1.
+  int64_t valid_samples = 0;          // Input samples that are not NaN.
+  bool needs_review = false;          // pct_sm1 > ReviewThresholds::max_pct_sm1.
 };
 
 // Eq. 9: SM1 = sum_{i=2..n} |y_i - y_{i-1}|, over the pairs where both samples are valid.
@@ -82,8 +82,9 @@ class MetricsAccumulator {
 };
 
 // Metrics of every channel; `before` and `after` must have the same shape.
-absl::StatusOr<std::vector<ChannelMetrics>> ComputeMetrics(
-    const ClipView& before, const ClipView& after, const ReviewThresholds& thresholds = {});
+absl::StatusOr<std::vector<ChannelMetrics>> ComputeMetrics(const ClipView& before,
+                                                           const ClipView& after,
+                                                           const ReviewThresholds& thresholds = {});
 
 }  // namespace smoothd
 

@@ -59,8 +59,8 @@ void PaperInPlace(double* z, int64_t frames, int64_t channels, const MovingAvera
 // out[t] is the mean of the valid in[max(0, t + ahead - window + 1) .. min(frames - 1, t + ahead)].
 // Per channel it is TrailingMovingAverage's arithmetic exactly; a frame where every sample
 // entering and leaving the window is valid runs as one vectorizable loop.
-void TextbookSliding(const double* in, double* out, int64_t frames, int64_t channels, int64_t window,
-                     int64_t ahead) {
+void TextbookSliding(const double* in, double* out, int64_t frames, int64_t channels,
+                     int64_t window, int64_t ahead) {
   const size_t width = static_cast<size_t>(channels);
   std::vector<double> sum(width, 0.0), compensation(width, 0.0), count(width, 0.0);
   double* s = sum.data();
@@ -98,8 +98,8 @@ void TextbookSliding(const double* in, double* out, int64_t frames, int64_t chan
 
 absl::Status ValidateMovingAverageParams(const MovingAverageParams& params) {
   if (params.window < 1) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "moving_average.window = %d: must be at least 1 sample", params.window));
+    return absl::InvalidArgumentError(
+        absl::StrFormat("moving_average.window = %d: must be at least 1 sample", params.window));
   }
   if (params.type == MovingAverageWindow::kCentered && params.window % 2 == 0) {
     return absl::InvalidArgumentError(absl::StrFormat(
@@ -123,7 +123,8 @@ absl::StatusOr<FrameMatrix> MovingAverage(const ClipView& clip, const MovingAver
   }
   FrameMatrix out(clip.frames, clip.channels);
   const int64_t ahead = params.type == MovingAverageWindow::kCentered ? params.window / 2 : 0;
-  TextbookSliding(clip.samples.data(), out.data(), clip.frames, clip.channels, params.window, ahead);
+  TextbookSliding(clip.samples.data(), out.data(), clip.frames, clip.channels, params.window,
+                  ahead);
   return out;
 }
 
@@ -170,8 +171,8 @@ absl::Status TrailingMovingAverage::Restore(const State& state) {
   if (state.ring.size() != ring_.size() || state.next < 0 ||
       state.next >= static_cast<int64_t>(ring_.size()) || !std::isfinite(state.sum) ||
       !std::isfinite(state.compensation)) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "moving average state: does not fit a %d-sample window", ring_.size()));
+    return absl::InvalidArgumentError(
+        absl::StrFormat("moving average state: does not fit a %d-sample window", ring_.size()));
   }
   for (double v : state.ring) {
     if (std::isinf(v)) return absl::InvalidArgumentError("moving average state: infinite sample");

@@ -71,8 +71,8 @@ class TrailingMovingAverage {
 
   std::vector<double> ring_;  // The last `window` inputs (NaN stored as 0 with valid_ false).
   std::vector<bool> valid_ = std::vector<bool>(ring_.size(), false);
-  size_t next_ = 0;           // Ring slot the next sample goes to.
-  int64_t valid_count_ = 0;   // Valid samples in the ring.
+  size_t next_ = 0;          // Ring slot the next sample goes to.
+  int64_t valid_count_ = 0;  // Valid samples in the ring.
   // Neumaier-compensated running sum: exact enough that the mean of a long constant run stays
   // that constant, and no periodic re-summation is needed.
   double sum_ = 0.0;

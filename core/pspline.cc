@@ -181,7 +181,8 @@ class Group {
           rhs_[static_cast<size_t>((first + a) * k + j)] += weight * b[a] * y;
         row_rhs[static_cast<size_t>(j)] = y;
       }
-      data_.AddRow(first, absl::MakeConstSpan(b, static_cast<size_t>(p + 1)), row_rhs.data(), weight);
+      data_.AddRow(first, absl::MakeConstSpan(b, static_cast<size_t>(p + 1)), row_rhs.data(),
+                   weight);
     }
     rhs_columns_.resize(rhs_.size());
     for (int64_t i = 0; i < m; ++i) {
@@ -244,8 +245,11 @@ class Group {
       if (i + order_ < reached) qr.AddRow(i, differences, nullptr, lambda);
       const int64_t j = first_ + i;
       const double* q = data_.rhs_row(j);
-      for (int64_t c = 0; c < k; ++c) row_rhs[static_cast<size_t>(c)] = q[members[static_cast<size_t>(c)]];
-      qr.AddRow(i, absl::MakeConstSpan(data_.u_row(j), static_cast<size_t>(std::min<int64_t>(p, last_ - j) + 1)),
+      for (int64_t c = 0; c < k; ++c)
+        row_rhs[static_cast<size_t>(c)] = q[members[static_cast<size_t>(c)]];
+      qr.AddRow(i,
+                absl::MakeConstSpan(data_.u_row(j),
+                                    static_cast<size_t>(std::min<int64_t>(p, last_ - j) + 1)),
                 row_rhs.data(), data_.pivot(j));
     }
     const std::optional<BandLdlt> factor = qr.Ldlt(floor);

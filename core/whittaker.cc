@@ -147,7 +147,7 @@ class Group {
   PatternSamples samples_;
   int order_;
   const std::vector<double> differences_;  // D's row: DifferenceCoefficients(order).
-  const int64_t first_, last_;              // The first and the last sampled frame.
+  const int64_t first_, last_;             // The first and the last sampled frame.
   // Scratch: the system of the last lambda (its storage), and vectors.
   std::optional<BandQr> qr_;
   std::vector<double> leverage_, solution_, sample_rhs_, rss_, loo_;

@@ -13,8 +13,8 @@
 // fit (the line of its last two values for d = 2).
 //
 // The hat matrix is H = (W + lambda D^T D)^-1 W, so h_ii = w_i (A^-1)_ii: the diagonal of the
-// band of A^-1 (BandLdlt::InverseBand from R, A = R^T R; O(n d^2)) gives tr H for GCV and h_ii for the exact
-// leave-one-out criterion (Eilers 2003 chooses lambda by that cross-validation; see
+// band of A^-1 (BandLdlt::InverseBand from R, A = R^T R; O(n d^2)) gives tr H for GCV and h_ii for
+// the exact leave-one-out criterion (Eilers 2003 chooses lambda by that cross-validation; see
 // lambda_search.h).
 //
 // Lambda's unit: per sample. D_d acts on frame-index differences, so a given lambda smooths

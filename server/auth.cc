@@ -13,7 +13,8 @@ namespace {
 
 absl::StatusOr<std::string> ReadFile(const std::string& path, absl::string_view flag) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) return absl::NotFoundError(absl::StrCat(flag, " = \"", path, "\": cannot read the file"));
+  if (!in)
+    return absl::NotFoundError(absl::StrCat(flag, " = \"", path, "\": cannot read the file"));
   std::ostringstream text;
   text << in.rdbuf();
   return text.str();
@@ -21,7 +22,8 @@ absl::StatusOr<std::string> ReadFile(const std::string& path, absl::string_view 
 
 }  // namespace
 
-absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> MakeServerCredentials(const TlsFiles& tls) {
+absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> MakeServerCredentials(
+    const TlsFiles& tls) {
   if (!tls.enabled()) return grpc::InsecureServerCredentials();
   if (tls.cert.empty() || tls.key.empty()) {
     return absl::InvalidArgumentError(

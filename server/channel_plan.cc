@@ -1,5 +1,5 @@
-#include "absl/strings/string_view.h"
 #include "server/channel_plan.h"
+#include "absl/strings/string_view.h"
 
 #include "absl/container/flat_hash_map.h"
 #include "absl/strings/str_cat.h"
@@ -8,8 +8,7 @@
 namespace smoothd::server {
 
 absl::StatusOr<ChannelPlan> PlanChannels(
-    const google::protobuf::RepeatedPtrField<v1::Channel>& channels,
-    const v1::FilterSpec& filter,
+    const google::protobuf::RepeatedPtrField<v1::Channel>& channels, const v1::FilterSpec& filter,
     const google::protobuf::RepeatedPtrField<v1::ChannelOverride>& overrides, FilterUse use,
     int64_t max_channels, absl::string_view field) {
   const int64_t count = channels.size();
@@ -32,9 +31,9 @@ absl::StatusOr<ChannelPlan> PlanChannels(
           "%s.channels[%d].kind = %d: not a ChannelKind", field, c, channel.kind()));
     }
     if (auto [it, inserted] = index.emplace(channel.name(), c); !inserted) {
-      return absl::InvalidArgumentError(absl::StrFormat(
-          "%s.channels[%d].name = \"%s\": duplicate of channels[%d]", field, c, channel.name(),
-          it->second));
+      return absl::InvalidArgumentError(
+          absl::StrFormat("%s.channels[%d].name = \"%s\": duplicate of channels[%d]", field, c,
+                          channel.name(), it->second));
     }
   }
 
@@ -54,7 +53,8 @@ absl::StatusOr<ChannelPlan> PlanChannels(
     if (override_spec.kind() == v1::CHANNEL_KIND_UNSPECIFIED) continue;
     for (int64_t c = 0; c < count; ++c) {
       v1::ChannelKind kind = channels[static_cast<int>(c)].kind();
-      if (kind == v1::CHANNEL_KIND_UNSPECIFIED) kind = v1::CHANNEL_KIND_OTHER;  // As the proto says.
+      if (kind == v1::CHANNEL_KIND_UNSPECIFIED)
+        kind = v1::CHANNEL_KIND_OTHER;  // As the proto says.
       if (kind == override_spec.kind()) chosen[static_cast<size_t>(c)] = o;
     }
   }
@@ -63,9 +63,9 @@ absl::StatusOr<ChannelPlan> PlanChannels(
     for (int n = 0; n < names.size(); ++n) {
       auto it = index.find(names[n]);
       if (it == index.end()) {
-        return absl::InvalidArgumentError(absl::StrFormat(
-            "%s.overrides[%d].channels[%d] = \"%s\": no channel of that name", field, o, n,
-            names[n]));
+        return absl::InvalidArgumentError(
+            absl::StrFormat("%s.overrides[%d].channels[%d] = \"%s\": no channel of that name",
+                            field, o, n, names[n]));
       }
       chosen[static_cast<size_t>(it->second)] = o;
     }
@@ -78,7 +78,8 @@ absl::StatusOr<ChannelPlan> PlanChannels(
     fields.push_back(absl::StrFormat("%s.overrides[%d].filter", field, o));
   }
   for (size_t spec = 0; spec < fields.size(); ++spec) {
-    const v1::FilterSpec& given = spec == 0 ? filter : overrides[static_cast<int>(spec - 1)].filter();
+    const v1::FilterSpec& given =
+        spec == 0 ? filter : overrides[static_cast<int>(spec - 1)].filter();
     absl::StatusOr<ResolvedFilter> f = ResolveFilter(given, use, fields[spec]);
     if (!f.ok()) return f.status();
     resolved.push_back(*f);

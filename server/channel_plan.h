@@ -5,8 +5,8 @@
 
 #include <cstdint>
 #include <string>
-#include "absl/strings/string_view.h"
 #include <vector>
+#include "absl/strings/string_view.h"
 
 #include "absl/status/statusor.h"
 #include "google/protobuf/repeated_field.h"
@@ -29,8 +29,7 @@ struct ChannelPlan {
 // Validates the channel list (non-empty, at most max_channels, names non-empty and unique) and
 // the filters. `field` is the request's message ("header" or "config").
 absl::StatusOr<ChannelPlan> PlanChannels(
-    const google::protobuf::RepeatedPtrField<v1::Channel>& channels,
-    const v1::FilterSpec& filter,
+    const google::protobuf::RepeatedPtrField<v1::Channel>& channels, const v1::FilterSpec& filter,
     const google::protobuf::RepeatedPtrField<v1::ChannelOverride>& overrides, FilterUse use,
     int64_t max_channels, absl::string_view field);
 

@@ -33,7 +33,7 @@ struct ClipSession::Group {
   std::vector<int64_t> rotations;  // Columns unwrapped before smoothing, wrapped back after.
   // With the accumulator: per entry of `rotations`, its unwrapping as the frames arrived.
   std::vector<TurnLog> turn_logs;
-  std::vector<bool> is_rotation;  // Per column: listed in `rotations`.
+  std::vector<bool> is_rotation;            // Per column: listed in `rotations`.
   std::vector<MetricsAccumulator> metrics;  // Per channel of the group.
   std::optional<OfflineResult> result;      // After smoothing.
   FrameMatrix wrapped;  // With rotations: the whole output, wrapped back (what is sent).
@@ -74,18 +74,18 @@ absl::Status ClipSession::OnRequest(const v1::SmoothClipRequest& request) {
 
 absl::Status ClipSession::OnHeader(const v1::ClipHeader& header) {
   if (!(header.frame_rate() >= kMinFrameRate && header.frame_rate() <= kMaxFrameRate)) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "header.frame_rate = %g: must be between %g and %g frames per second",
-        header.frame_rate(), kMinFrameRate, kMaxFrameRate));
+    return absl::InvalidArgumentError(
+        absl::StrFormat("header.frame_rate = %g: must be between %g and %g frames per second",
+                        header.frame_rate(), kMinFrameRate, kMaxFrameRate));
   }
   if (header.frame_count() < 0) {
     return absl::InvalidArgumentError(absl::StrFormat(
         "header.frame_count = %d: must be >= 0 (0 = not known)", header.frame_count()));
   }
   if (header.response_chunk_frames() < 0) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "header.response_chunk_frames = %d: must be >= 0 (0 = the server chooses)",
-        header.response_chunk_frames()));
+    return absl::InvalidArgumentError(
+        absl::StrFormat("header.response_chunk_frames = %d: must be >= 0 (0 = the server chooses)",
+                        header.response_chunk_frames()));
   }
   if (header.has_review_max_pct_sm1() && !std::isfinite(header.review_max_pct_sm1())) {
     return absl::InvalidArgumentError(absl::StrFormat(
@@ -99,8 +99,8 @@ absl::Status ClipSession::OnHeader(const v1::ClipHeader& header) {
   if (header.frame_count() > 0 && header.frame_count() > limits_.max_clip_samples / channels) {
     return absl::ResourceExhaustedError(absl::StrFormat(
         "header.frame_count = %d: %d frames x %d channels exceed the server's limit of %d "
-        "samples a clip", header.frame_count(), header.frame_count(), channels,
-        limits_.max_clip_samples));
+        "samples a clip",
+        header.frame_count(), header.frame_count(), channels, limits_.max_clip_samples));
   }
   for (const v1::Channel& channel : header.channels()) channel_names_.push_back(channel.name());
   group_of_ = plan->group_of;
@@ -158,16 +158,17 @@ absl::Status ClipSession::OnHeader(const v1::ClipHeader& header) {
   }
   if (header.response_chunk_frames() > 0) {
     const int64_t arrays = 1 + derivatives_;
-    const int64_t bytes = header.response_chunk_frames() * channels * arrays * 8 + kResponseFramingBytes;
+    const int64_t bytes =
+        header.response_chunk_frames() * channels * arrays * 8 + kResponseFramingBytes;
     if (bytes > limits_.max_message_bytes) {
       return absl::InvalidArgumentError(absl::StrFormat(
           "header.response_chunk_frames = %d: chunks of %d bytes would exceed the server's "
-          "max_message_bytes = %d", header.response_chunk_frames(), bytes,
-          limits_.max_message_bytes));
+          "max_message_bytes = %d",
+          header.response_chunk_frames(), bytes, limits_.max_message_bytes));
     }
   }
-  thresholds_.max_pct_sm1 =
-      header.has_review_max_pct_sm1() ? header.review_max_pct_sm1() : ReviewThresholds{}.max_pct_sm1;
+  thresholds_.max_pct_sm1 = header.has_review_max_pct_sm1() ? header.review_max_pct_sm1()
+                                                            : ReviewThresholds{}.max_pct_sm1;
   header_ = header;
   header_.clear_channels();  // Kept in channel_names_ and the plan.
   has_header_ = true;
@@ -180,9 +181,9 @@ absl::Status ClipSession::OnFrames(const v1::FrameChunk& chunk) {
   const int64_t values = chunk.samples_size();
   if (values == 0) return absl::OkStatus();  // An empty chunk carries nothing.
   if (values % channels != 0) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "frames (chunk %d): %d samples are not a whole number of %d-channel frames", chunks_,
-        values, channels));
+    return absl::InvalidArgumentError(
+        absl::StrFormat("frames (chunk %d): %d samples are not a whole number of %d-channel frames",
+                        chunks_, values, channels));
   }
   const int64_t count = values / channels;
   const int64_t declared = header_.frame_count();
@@ -194,7 +195,8 @@ absl::Status ClipSession::OnFrames(const v1::FrameChunk& chunk) {
   if (frames_ + count > limits_.max_clip_samples / channels) {
     return absl::ResourceExhaustedError(absl::StrFormat(
         "frames (chunk %d): %d frames x %d channels exceed the server's limit of %d samples a "
-        "clip", chunks_, frames_ + count, channels, limits_.max_clip_samples));
+        "clip",
+        chunks_, frames_ + count, channels, limits_.max_clip_samples));
   }
   const double* samples = chunk.samples().data();
   for (int64_t i = 0; i < values; ++i) {
@@ -203,8 +205,9 @@ absl::Status ClipSession::OnFrames(const v1::FrameChunk& chunk) {
     if (std::isinf(v)) {
       return absl::InvalidArgumentError(absl::StrFormat(
           "frames (chunk %d): sample of frame %d, channel \"%s\" is %s: samples must be finite "
-          "(NaN marks a missing sample)", chunks_, frames_ + i / channels,
-          channel_names_[static_cast<size_t>(i % channels)], v > 0 ? "+Inf" : "-Inf"));
+          "(NaN marks a missing sample)",
+          chunks_, frames_ + i / channels, channel_names_[static_cast<size_t>(i % channels)],
+          v > 0 ? "+Inf" : "-Inf"));
     }
     ++valid_[static_cast<size_t>(i % channels)];
   }
@@ -255,8 +258,8 @@ absl::Status ClipSession::Smooth(Group& group) {
     for (int64_t c : group.plan.channels) {
       if (valid_[static_cast<size_t>(c)] < filter.bspline.control_points) {
         return absl::InvalidArgumentError(absl::StrFormat(
-            "%sbspline.control_points = %d exceeds the %d valid samples of channel \"%s\"",
-            prefix, filter.bspline.control_points, valid_[static_cast<size_t>(c)],
+            "%sbspline.control_points = %d exceeds the %d valid samples of channel \"%s\"", prefix,
+            filter.bspline.control_points, valid_[static_cast<size_t>(c)],
             channel_names_[static_cast<size_t>(c)]));
       }
     }
@@ -267,7 +270,8 @@ absl::Status ClipSession::Smooth(Group& group) {
     group.result.emplace();
     group.result->reports = ReportsOfFit(*fit, filter.bspline.control_points);
     group.result->fit.emplace(*std::move(fit));
-    for (int64_t k : group.rotations) group.result->reports[static_cast<size_t>(k)].set_unwrapped(true);
+    for (int64_t k : group.rotations)
+      group.result->reports[static_cast<size_t>(k)].set_unwrapped(true);
     return absl::OkStatus();
   }
   const int64_t width = group.width();
@@ -301,14 +305,13 @@ absl::Status ClipSession::Finish(Sender send, const std::function<bool()>& cance
   }
   if (header_.frame_count() > 0 && frames_ != header_.frame_count()) {
     return absl::InvalidArgumentError(absl::StrFormat(
-        "frames: %d frames were sent but header.frame_count = %d", frames_,
-        header_.frame_count()));
+        "frames: %d frames were sent but header.frame_count = %d", frames_, header_.frame_count()));
   }
   for (size_t c = 0; c < valid_.size(); ++c) {
     if (valid_[c] == 0) {
-      return absl::InvalidArgumentError(absl::StrFormat(
-          "frames: channel \"%s\" has no valid sample (all %d are NaN)", channel_names_[c],
-          frames_));
+      return absl::InvalidArgumentError(
+          absl::StrFormat("frames: channel \"%s\" has no valid sample (all %d are NaN)",
+                          channel_names_[c], frames_));
     }
   }
   for (auto& group : groups_) {
@@ -334,8 +337,9 @@ void ClipSession::MarkUnfilled(Group& group, int64_t column, int64_t frame) {
   // Gaps are few and in frame order; the output is NaN in one only where the filter had
   // nothing to go on (a moving average's window of missing samples, a stream's start).
   auto& gaps = *group.result->reports[static_cast<size_t>(column)].mutable_gaps();
-  auto after = std::upper_bound(gaps.begin(), gaps.end(), frame,
-                                [](int64_t f, const v1::Gap& gap) { return f < gap.first_frame(); });
+  auto after = std::upper_bound(gaps.begin(), gaps.end(), frame, [](int64_t f, const v1::Gap& gap) {
+    return f < gap.first_frame();
+  });
   if (after == gaps.begin()) return;
   v1::Gap& gap = *std::prev(after);
   if (frame < gap.first_frame() + gap.frame_count()) gap.set_filled(false);
@@ -383,7 +387,8 @@ absl::Status ClipSession::SendFrames(Sender send) {
           const int64_t k = group->rotations[r];
           const TurnLog& turns = group->turn_logs[r];
           for (int64_t f = 0; f < count; ++f) {
-            dst[f * channels + columns[static_cast<size_t>(k)]] = turns.Rewrap(first + f, rows(f, k));
+            dst[f * channels + columns[static_cast<size_t>(k)]] =
+                turns.Rewrap(first + f, rows(f, k));
           }
         }
       }
@@ -422,7 +427,8 @@ v1::ClipSummary ClipSession::Summary() const {
     for (size_t k = 0; k < group->plan.channels.size(); ++k) {
       const int64_t c = group->plan.channels[k];
       MetricsAccumulator metrics = group->metrics[k];
-      if (group->accumulator.has_value()) metrics.SetResidualRms(group->result->fit->residual_rms[k]);
+      if (group->accumulator.has_value())
+        metrics.SetResidualRms(group->result->fit->residual_rms[k]);
       const ChannelMetrics m = metrics.Finish(thresholds_);
       v1::ChannelResult* result = summary.mutable_results(static_cast<int>(c));
       *result = group->result->reports[k];

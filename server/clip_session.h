@@ -58,7 +58,7 @@ class ClipSession {
   v1::ClipHeader header_;  // Without the channels' and filters' bulk once planned.
   std::vector<std::string> channel_names_;
   std::vector<std::unique_ptr<Group>> groups_;
-  std::vector<int64_t> group_of_;       // Per channel.
+  std::vector<int64_t> group_of_;         // Per channel.
   std::vector<int64_t> column_in_group_;  // Per channel.
   std::vector<int64_t> valid_;            // Valid samples per channel.
   int64_t frames_ = 0;

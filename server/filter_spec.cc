@@ -1,5 +1,5 @@
-#include "absl/strings/string_view.h"
 #include "server/filter_spec.h"
+#include "absl/strings/string_view.h"
 
 #include <cmath>
 #include <limits>
@@ -15,9 +15,9 @@ absl::Status Invalid(absl::string_view field, absl::string_view what) {
   return absl::InvalidArgumentError(absl::StrCat(field, ".", what));
 }
 
-absl::Status OfflineOnly(absl::string_view field, absl::string_view filter,
-                         absl::string_view why) {
-  return Invalid(field, absl::StrCat(filter, ": ", why, "; use SmoothClip, or a causal filter "
+absl::Status OfflineOnly(absl::string_view field, absl::string_view filter, absl::string_view why) {
+  return Invalid(field, absl::StrCat(filter, ": ", why,
+                                     "; use SmoothClip, or a causal filter "
                                      "(kalman, constant_velocity, one_euro, moving_average, none) "
                                      "here"));
 }
@@ -32,8 +32,9 @@ absl::StatusOr<MovingAverageParams> ConvertMovingAverage(const v1::MovingAverage
       break;
     case v1::WINDOW_TYPE_CENTERED:
       if (use == FilterUse::kStreaming) {
-        return Invalid(field, "moving_average.type = WINDOW_TYPE_CENTERED: a stream needs a "
-                              "causal window, WINDOW_TYPE_TRAILING");
+        return Invalid(field,
+                       "moving_average.type = WINDOW_TYPE_CENTERED: a stream needs a "
+                       "causal window, WINDOW_TYPE_TRAILING");
       }
       params.type = MovingAverageWindow::kCentered;
       break;
@@ -51,8 +52,9 @@ absl::StatusOr<MovingAverageParams> ConvertMovingAverage(const v1::MovingAverage
       break;
     case v1::CONVENTION_PAPER:
       if (use == FilterUse::kStreaming) {
-        return Invalid(field, "moving_average.convention = CONVENTION_PAPER: the paper's in-place "
-                              "average is offline only; a stream uses CONVENTION_TEXTBOOK");
+        return Invalid(field,
+                       "moving_average.convention = CONVENTION_PAPER: the paper's in-place "
+                       "average is offline only; a stream uses CONVENTION_TEXTBOOK");
       }
       params.convention = MovingAverageConvention::kPaper;
       break;
@@ -97,15 +99,16 @@ absl::StatusOr<KalmanParams> ConvertKalman(const v1::Kalman& spec, absl::string_
 
 absl::Status CheckDerivatives(int derivatives, absl::string_view field, absl::string_view name) {
   if (derivatives < 0 || derivatives > 2) {
-    return Invalid(field, absl::StrFormat(
-        "%s.derivatives = %d: must be 0 (none), 1 (velocity) or 2 (and acceleration)", name,
-        derivatives));
+    return Invalid(
+        field, absl::StrFormat(
+                   "%s.derivatives = %d: must be 0 (none), 1 (velocity) or 2 (and acceleration)",
+                   name, derivatives));
   }
   return absl::OkStatus();
 }
 
-absl::StatusOr<AutoControlPointsParams> ConvertAutoControlPoints(
-    const v1::AutoControlPoints& spec, absl::string_view field) {
+absl::StatusOr<AutoControlPointsParams> ConvertAutoControlPoints(const v1::AutoControlPoints& spec,
+                                                                 absl::string_view field) {
   AutoControlPointsParams params;
   switch (spec.criterion()) {
     case v1::CONTROL_POINT_CRITERION_UNSPECIFIED:
@@ -116,9 +119,10 @@ absl::StatusOr<AutoControlPointsParams> ConvertAutoControlPoints(
       params.criterion = ControlPointCriterion::kSm1Band;
       break;
     default:
-      return Invalid(field, absl::StrFormat(
-          "bspline.auto_control_points.criterion = %d: not a ControlPointCriterion",
-          static_cast<int>(spec.criterion())));
+      return Invalid(
+          field,
+          absl::StrFormat("bspline.auto_control_points.criterion = %d: not a ControlPointCriterion",
+                          static_cast<int>(spec.criterion())));
   }
   if (spec.has_min_pct_sm1()) params.min_pct_sm1 = spec.min_pct_sm1();
   if (spec.has_max_pct_sm1()) params.max_pct_sm1 = spec.max_pct_sm1();
@@ -152,8 +156,7 @@ absl::StatusOr<RobustParams> ConvertRobust(const v1::Robust& spec, absl::string_
   return params;
 }
 
-absl::Status ConvertBSpline(const v1::BSpline& spec, absl::string_view field,
-                            ResolvedFilter& out) {
+absl::Status ConvertBSpline(const v1::BSpline& spec, absl::string_view field, ResolvedFilter& out) {
   BSplineParams& params = out.bspline;
   if (spec.has_degree()) params.degree = spec.degree();
   if (spec.has_gap_penalty()) params.gap_penalty = spec.gap_penalty();
@@ -165,8 +168,10 @@ absl::Status ConvertBSpline(const v1::BSpline& spec, absl::string_view field,
     case v1::BSpline::kControlPointsPerSecond: {
       const double per_second = spec.control_points_per_second();
       if (!std::isfinite(per_second) || per_second <= 0.0) {
-        return Invalid(field, absl::StrFormat(
-            "bspline.control_points_per_second = %g: must be a finite number > 0", per_second));
+        return Invalid(
+            field,
+            absl::StrFormat("bspline.control_points_per_second = %g: must be a finite number > 0",
+                            per_second));
       }
       out.control_points_per_second = per_second;
       params.control_points = params.degree + 1;  // Validated for now, resolved per clip.
@@ -181,13 +186,15 @@ absl::Status ConvertBSpline(const v1::BSpline& spec, absl::string_view field,
       break;
     }
     case v1::BSpline::CONTROL_NOT_SET:
-      return Invalid(field, "bspline.control_points: required (or control_points_per_second, "
-                            "or auto_control_points)");
+      return Invalid(field,
+                     "bspline.control_points: required (or control_points_per_second, "
+                     "or auto_control_points)");
   }
   if (spec.has_robust()) {
     if (out.auto_control_points.has_value()) {
-      return Invalid(field, "bspline.robust: needs control_points or control_points_per_second, "
-                            "not auto_control_points");
+      return Invalid(field,
+                     "bspline.robust: needs control_points or control_points_per_second, "
+                     "not auto_control_points");
     }
     absl::StatusOr<RobustParams> r = ConvertRobust(spec.robust(), field);
     if (!r.ok()) return r.status();
@@ -216,8 +223,7 @@ absl::StatusOr<LambdaCriterion> ConvertCriterion(v1::LambdaCriterion criterion,
   }
 }
 
-absl::Status ConvertPSpline(const v1::PSpline& spec, absl::string_view field,
-                            ResolvedFilter& out) {
+absl::Status ConvertPSpline(const v1::PSpline& spec, absl::string_view field, ResolvedFilter& out) {
   PSplineParams& params = out.pspline;
   if (spec.has_degree()) params.degree = spec.degree();
   params.control_points = spec.control_points();
@@ -253,32 +259,50 @@ absl::Status ConvertWhittaker(const v1::Whittaker& spec, absl::string_view field
 
 absl::string_view ResolvedFilter::name() const {
   switch (kind) {
-    case FilterKind::kNone: return "none";
-    case FilterKind::kMovingAverage: return "moving_average";
-    case FilterKind::kBSpline: return "bspline";
-    case FilterKind::kKalman: return "kalman";
-    case FilterKind::kPSpline: return "pspline";
-    case FilterKind::kWhittaker: return "whittaker";
-    case FilterKind::kButterworth: return "butterworth";
-    case FilterKind::kSavitzkyGolay: return "savitzky_golay";
-    case FilterKind::kOneEuro: return "one_euro";
-    case FilterKind::kConstantVelocity: return "constant_velocity";
+    case FilterKind::kNone:
+      return "none";
+    case FilterKind::kMovingAverage:
+      return "moving_average";
+    case FilterKind::kBSpline:
+      return "bspline";
+    case FilterKind::kKalman:
+      return "kalman";
+    case FilterKind::kPSpline:
+      return "pspline";
+    case FilterKind::kWhittaker:
+      return "whittaker";
+    case FilterKind::kButterworth:
+      return "butterworth";
+    case FilterKind::kSavitzkyGolay:
+      return "savitzky_golay";
+    case FilterKind::kOneEuro:
+      return "one_euro";
+    case FilterKind::kConstantVelocity:
+      return "constant_velocity";
   }
   return "none";
 }
 
 absl::string_view ResolvedFilter::gap_fill() const {
   switch (kind) {
-    case FilterKind::kNone: return "none";
-    case FilterKind::kMovingAverage: return "window";
+    case FilterKind::kNone:
+      return "none";
+    case FilterKind::kMovingAverage:
+      return "window";
     case FilterKind::kBSpline:
-    case FilterKind::kPSpline: return "spline";
-    case FilterKind::kKalman: return "prediction";
-    case FilterKind::kWhittaker: return "penalty";
+    case FilterKind::kPSpline:
+      return "spline";
+    case FilterKind::kKalman:
+      return "prediction";
+    case FilterKind::kWhittaker:
+      return "penalty";
     case FilterKind::kButterworth:
-    case FilterKind::kSavitzkyGolay: return "interpolation";
-    case FilterKind::kOneEuro: return "hold";
-    case FilterKind::kConstantVelocity: return forward_only ? "prediction" : "smoother";
+    case FilterKind::kSavitzkyGolay:
+      return "interpolation";
+    case FilterKind::kOneEuro:
+      return "hold";
+    case FilterKind::kConstantVelocity:
+      return forward_only ? "prediction" : "smoother";
   }
   return "none";
 }
@@ -293,14 +317,16 @@ absl::StatusOr<ResolvedFilter> ResolveFilter(const v1::FilterSpec& spec, FilterU
   switch (spec.filter_case()) {
     case v1::FilterSpec::FILTER_NOT_SET:
       return absl::InvalidArgumentError(absl::StrCat(
-          field, ": required (one of none, moving_average, bspline, kalman, pspline, whittaker, "
-                 "butterworth, savitzky_golay, one_euro, constant_velocity)"));
+          field,
+          ": required (one of none, moving_average, bspline, kalman, pspline, whittaker, "
+          "butterworth, savitzky_golay, one_euro, constant_velocity)"));
     case v1::FilterSpec::kNone:
       out.kind = FilterKind::kNone;
       return out;
     case v1::FilterSpec::kMovingAverage: {
       out.kind = FilterKind::kMovingAverage;
-      absl::StatusOr<MovingAverageParams> p = ConvertMovingAverage(spec.moving_average(), use, field);
+      absl::StatusOr<MovingAverageParams> p =
+          ConvertMovingAverage(spec.moving_average(), use, field);
       if (!p.ok()) return p.status();
       out.moving_average = *p;
       return out;
@@ -321,7 +347,8 @@ absl::StatusOr<ResolvedFilter> ResolveFilter(const v1::FilterSpec& spec, FilterU
       return out;
     }
     case v1::FilterSpec::kPspline:
-      if (use == FilterUse::kStreaming) return OfflineOnly(field, "pspline", "a P-spline fits whole clips");
+      if (use == FilterUse::kStreaming)
+        return OfflineOnly(field, "pspline", "a P-spline fits whole clips");
       out.kind = FilterKind::kPSpline;
       if (absl::Status s = ConvertPSpline(spec.pspline(), field, out); !s.ok()) return s;
       return out;
@@ -379,11 +406,13 @@ absl::StatusOr<ResolvedFilter> ResolveFilter(const v1::FilterSpec& spec, FilterU
     case v1::FilterSpec::kConstantVelocity: {
       out.kind = FilterKind::kConstantVelocity;
       const v1::ConstantVelocityKalman& k = spec.constant_velocity();
-      if (k.has_measurement_noise()) out.constant_velocity.measurement_noise = k.measurement_noise();
+      if (k.has_measurement_noise())
+        out.constant_velocity.measurement_noise = k.measurement_noise();
       if (k.has_process_noise()) out.constant_velocity.process_noise = k.process_noise();
       if (k.forward_only() && use == FilterUse::kStreaming) {
-        return Invalid(field, "constant_velocity.forward_only: streams are always forward only; "
-                              "leave it unset");
+        return Invalid(field,
+                       "constant_velocity.forward_only: streams are always forward only; "
+                       "leave it unset");
       }
       out.forward_only = k.forward_only() || use == FilterUse::kStreaming;
       if (absl::Status s = ValidateConstantVelocityParams(out.constant_velocity); !s.ok()) {
@@ -406,8 +435,8 @@ absl::Status ResolveControlPoints(ResolvedFilter& filter, int64_t frames, double
   if (filter.bspline.control_points > frames) {
     return absl::InvalidArgumentError(absl::StrFormat(
         "%s.bspline.control_points_per_second = %g gives %d control points for the clip's %d "
-        "frames (%.3f s): at most one per sample", field, *filter.control_points_per_second,
-        filter.bspline.control_points, frames, seconds));
+        "frames (%.3f s): at most one per sample",
+        field, *filter.control_points_per_second, filter.bspline.control_points, frames, seconds));
   }
   return absl::OkStatus();
 }

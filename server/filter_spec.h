@@ -49,7 +49,7 @@ struct ResolvedFilter {
   std::optional<double> control_points_per_second;
   std::optional<AutoControlPointsParams> auto_control_points;  // B-spline: m chosen per channel.
   std::optional<RobustParams> robust;                          // B-spline: IRLS.
-  int derivatives = 0;  // B-spline, P-spline: 0, 1 or 2.
+  int derivatives = 0;                                         // B-spline, P-spline: 0, 1 or 2.
   PSplineParams pspline;
   WhittakerParams whittaker;
   ButterworthParams butterworth;

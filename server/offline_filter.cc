@@ -120,7 +120,8 @@ absl::StatusOr<OfflineResult> RunOffline(const ResolvedFilter& filter, const Cli
         r.set_lambda(fit->lambda[k]);
         r.set_effective_dof(fit->effective_dof[k]);
         if (!filter.pspline.lambda.has_value()) {
-          r.mutable_auto_choice()->set_criterion(std::string(CriterionName(filter.pspline.criterion)));
+          r.mutable_auto_choice()->set_criterion(
+              std::string(CriterionName(filter.pspline.criterion)));
           r.mutable_auto_choice()->set_score(fit->score[k]);
         }
       }
@@ -135,7 +136,8 @@ absl::StatusOr<OfflineResult> RunOffline(const ResolvedFilter& filter, const Cli
         r.set_lambda(fit->lambda[k]);
         r.set_effective_dof(fit->effective_dof[k]);
         if (!filter.whittaker.lambda.has_value()) {
-          r.mutable_auto_choice()->set_criterion(std::string(CriterionName(filter.whittaker.criterion)));
+          r.mutable_auto_choice()->set_criterion(
+              std::string(CriterionName(filter.whittaker.criterion)));
           r.mutable_auto_choice()->set_score(fit->score[k]);
         }
       }

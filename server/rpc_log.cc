@@ -1,5 +1,5 @@
-#include "absl/strings/string_view.h"
 #include "server/rpc_log.h"
+#include "absl/strings/string_view.h"
 
 #include <cstdio>
 #include <mutex>
@@ -23,13 +23,15 @@ void WriteLine(const std::string& line) {
   std::fflush(stderr);
 }
 
-std::string Now() { return absl::FormatTime("%Y-%m-%dT%H:%M:%E3SZ", absl::Now(), absl::UTCTimeZone()); }
+std::string Now() {
+  return absl::FormatTime("%Y-%m-%dT%H:%M:%E3SZ", absl::Now(), absl::UTCTimeZone());
+}
 
 constexpr const char* kCodeNames[] = {
-    "OK", "CANCELLED", "UNKNOWN", "INVALID_ARGUMENT", "DEADLINE_EXCEEDED", "NOT_FOUND",
-    "ALREADY_EXISTS", "PERMISSION_DENIED", "RESOURCE_EXHAUSTED", "FAILED_PRECONDITION",
-    "ABORTED", "OUT_OF_RANGE", "UNIMPLEMENTED", "INTERNAL", "UNAVAILABLE", "DATA_LOSS",
-    "UNAUTHENTICATED"};
+    "OK",        "CANCELLED",      "UNKNOWN",           "INVALID_ARGUMENT",   "DEADLINE_EXCEEDED",
+    "NOT_FOUND", "ALREADY_EXISTS", "PERMISSION_DENIED", "RESOURCE_EXHAUSTED", "FAILED_PRECONDITION",
+    "ABORTED",   "OUT_OF_RANGE",   "UNIMPLEMENTED",     "INTERNAL",           "UNAVAILABLE",
+    "DATA_LOSS", "UNAUTHENTICATED"};
 
 }  // namespace
 
@@ -37,10 +39,18 @@ std::string JsonString(absl::string_view s) {
   std::string out = "\"";
   for (char ch : s) {
     switch (ch) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
       default:
         if (static_cast<unsigned char>(ch) < 0x20) {
           out += absl::StrFormat("\\u%04x", static_cast<int>(ch));
@@ -58,8 +68,8 @@ void LogRpc(const RpcLogEntry& e) {
   std::string line = absl::StrFormat(
       "{\"ts\":\"%s\",\"event\":\"rpc\",\"method\":%s,\"peer\":%s,\"frames\":%d,"
       "\"channels\":%d,\"filter\":%s,\"duration_ms\":%.3f,\"status\":\"%s\"",
-      Now(), JsonString(e.method), JsonString(e.peer), e.frames, e.channels,
-      JsonString(e.filter), absl::ToDoubleMilliseconds(e.duration), name);
+      Now(), JsonString(e.method), JsonString(e.peer), e.frames, e.channels, JsonString(e.filter),
+      absl::ToDoubleMilliseconds(e.duration), name);
   if (!e.status.ok()) absl::StrAppend(&line, ",\"message\":", JsonString(e.status.error_message()));
   WriteLine(line + "}");
 }

@@ -34,7 +34,8 @@ absl::StatusOr<std::unique_ptr<SmoothdServer>> SmoothdServer::Start(const Server
   grpc::ServerBuilder builder;
   builder.AddListeningPort(options.listen, *credentials, &s->port_);
   builder.RegisterService(s->service_.get());
-  const int max_bytes = static_cast<int>(std::min<int64_t>(options.limits.max_message_bytes, INT32_MAX));
+  const int max_bytes =
+      static_cast<int>(std::min<int64_t>(options.limits.max_message_bytes, INT32_MAX));
   builder.SetMaxReceiveMessageSize(max_bytes);
   builder.SetMaxSendMessageSize(max_bytes);
   // Each open stream holds a thread of the synchronous server: leave room for every allowed
@@ -56,7 +57,8 @@ absl::StatusOr<std::unique_ptr<SmoothdServer>> SmoothdServer::Start(const Server
   if (s->server_ == nullptr || s->port_ == 0) {
     return absl::UnavailableError(
         absl::StrFormat("--listen = \"%s\": could not listen there (in use, or not a local "
-                        "address?)", options.listen));
+                        "address?)",
+                        options.listen));
   }
   grpc::HealthCheckServiceInterface* health = s->server_->GetHealthCheckService();
   health->SetServingStatus(true);

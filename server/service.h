@@ -20,7 +20,9 @@ class SmoothdService final : public v1::Smoothd::Service {
  public:
   explicit SmoothdService(const ServerLimits& limits, bool log_rpcs = true,
                           std::vector<std::string> tokens = {})
-      : limits_(limits), log_rpcs_(log_rpcs), tokens_(std::move(tokens)),
+      : limits_(limits),
+        log_rpcs_(log_rpcs),
+        tokens_(std::move(tokens)),
         watchdog_(limits.idle_timeout) {}
 
   grpc::Status SmoothClip(
@@ -28,8 +30,7 @@ class SmoothdService final : public v1::Smoothd::Service {
       grpc::ServerReaderWriter<v1::SmoothClipResponse, v1::SmoothClipRequest>* stream) override;
   grpc::Status StreamFilter(
       grpc::ServerContext* context,
-      grpc::ServerReaderWriter<v1::StreamFilterResponse, v1::StreamFilterRequest>* stream)
-      override;
+      grpc::ServerReaderWriter<v1::StreamFilterResponse, v1::StreamFilterRequest>* stream) override;
   grpc::Status GetCapabilities(grpc::ServerContext* context,
                                const v1::GetCapabilitiesRequest* request,
                                v1::Capabilities* response) override;
@@ -40,7 +41,7 @@ class SmoothdService final : public v1::Smoothd::Service {
   int64_t active_streams() const { return active_.load(); }
 
  private:
-  class StreamSlot;  // Holds one of max_concurrent_streams while a call runs.
+  class StreamSlot;                 // Holds one of max_concurrent_streams while a call runs.
   grpc::Status IdleStatus() const;  // What the log says of a call the watchdog ended.
 
   const ServerLimits limits_;

@@ -36,7 +36,8 @@ ABSL_FLAG(bool, log_rpcs, true, "One JSON line per RPC on stderr.");
 ABSL_FLAG(absl::Duration, idle_timeout, smoothd::server::ServerLimits{}.idle_timeout,
           "A stream that neither sends a request nor takes a response for this long is "
           "cancelled (0 = never).");
-ABSL_FLAG(std::string, tls_cert, "", "PEM certificate chain: serve TLS (with --tls_key); plaintext otherwise.");
+ABSL_FLAG(std::string, tls_cert, "",
+          "PEM certificate chain: serve TLS (with --tls_key); plaintext otherwise.");
 ABSL_FLAG(std::string, tls_key, "", "PEM private key of --tls_cert.");
 ABSL_FLAG(std::string, tls_client_ca, "",
           "PEM CA bundle: require mutual TLS, clients presenting a certificate it signed.");
@@ -86,11 +87,11 @@ int main(int argc, char** argv) {
     options.tokens = *std::move(tokens);
   }
   const absl::Duration drain = absl::GetFlag(FLAGS_drain_timeout);
-  for (auto [name, value] : {std::pair{"max_clip_samples", options.limits.max_clip_samples},
-                             std::pair{"max_channels", options.limits.max_channels},
-                             std::pair{"max_message_bytes", options.limits.max_message_bytes},
-                             std::pair{"max_concurrent_streams",
-                                       options.limits.max_concurrent_streams}}) {
+  for (auto [name, value] :
+       {std::pair{"max_clip_samples", options.limits.max_clip_samples},
+        std::pair{"max_channels", options.limits.max_channels},
+        std::pair{"max_message_bytes", options.limits.max_message_bytes},
+        std::pair{"max_concurrent_streams", options.limits.max_concurrent_streams}}) {
     if (value <= 0) {
       std::fprintf(stderr, "smoothd: --%s = %lld: must be > 0\n", name,
                    static_cast<long long>(value));

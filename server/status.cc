@@ -1,5 +1,5 @@
-#include "absl/strings/string_view.h"
 #include "server/status.h"
+#include "absl/strings/string_view.h"
 
 #include <string>
 

@@ -65,7 +65,8 @@ absl::Status StreamSession::OnRequest(const v1::StreamFilterRequest& request,
       if (!configured_) {
         return absl::FailedPreconditionError(absl::StrFormat(
             "frames (sequence %d): sent before the config; the first request must configure "
-            "the stream", request.frames().sequence()));
+            "the stream",
+            request.frames().sequence()));
       }
       absl::Status s = OnFrames(request.frames(), *response.mutable_frames());
       answered = s.ok();
@@ -74,15 +75,15 @@ absl::Status StreamSession::OnRequest(const v1::StreamFilterRequest& request,
     case v1::StreamFilterRequest::MESSAGE_NOT_SET:
       break;
   }
-  return absl::InvalidArgumentError(
-      absl::StrFormat("request %d: empty; set config or frames", requests_ + (configured_ ? 1 : 0)));
+  return absl::InvalidArgumentError(absl::StrFormat("request %d: empty; set config or frames",
+                                                    requests_ + (configured_ ? 1 : 0)));
 }
 
 absl::Status StreamSession::OnConfig(const v1::StreamConfig& config) {
   if (config.frame_rate() < 0.0 || !std::isfinite(config.frame_rate())) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "config.frame_rate = %g: must be a finite number >= 0 (0 = not known)",
-        config.frame_rate()));
+    return absl::InvalidArgumentError(
+        absl::StrFormat("config.frame_rate = %g: must be a finite number >= 0 (0 = not known)",
+                        config.frame_rate()));
   }
   if (config.has_review_max_pct_sm1() && !std::isfinite(config.review_max_pct_sm1())) {
     return absl::InvalidArgumentError(absl::StrFormat(
@@ -107,8 +108,8 @@ absl::Status StreamSession::OnConfig(const v1::StreamConfig& config) {
       if (group.filter.needs_frame_rate() && config.frame_rate() == 0.0) {
         return absl::InvalidArgumentError(absl::StrFormat(
             "config.frame_rate = 0: the %s filter of channel \"%s\" needs the frame rate "
-            "(frames per second, > 0)", group.filter.name(),
-            config.channels(static_cast<int>(c)).name()));
+            "(frames per second, > 0)",
+            group.filter.name(), config.channels(static_cast<int>(c)).name()));
       }
       ChannelFilter& slot = filters_per_channel_[static_cast<size_t>(c)];
       filter_names_[static_cast<size_t>(c)] = std::string(group.filter.name());
@@ -158,9 +159,9 @@ absl::Status StreamSession::OnConfig(const v1::StreamConfig& config) {
                                                             : ReviewThresholds{}.max_pct_sm1;
   filters_ = absl::StrJoin(group_names, "+");
   if (config.resume_every() < 0) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "config.resume_every = %d: must be >= 0 frames (0 = no resume tokens)",
-        config.resume_every()));
+    return absl::InvalidArgumentError(
+        absl::StrFormat("config.resume_every = %d: must be >= 0 frames (0 = no resume tokens)",
+                        config.resume_every()));
   }
   resume_every_ = config.resume_every();
   fingerprint_ = ConfigFingerprint(config);
@@ -328,7 +329,8 @@ absl::Status StreamSession::Resume(const std::string& token) {
     }
     gaps[c] = StreamGaps{};
     for (const internal::GapState& g : log.listed()) {
-      if (g.first_frame() < 0 || g.frame_count() < 1 || g.first_frame() + g.frame_count() > state.frames()) {
+      if (g.first_frame() < 0 || g.frame_count() < 1 ||
+          g.first_frame() + g.frame_count() > state.frames()) {
         return invalid("a channel's gap lies outside the frames");
       }
       v1::Gap& gap = gaps[c].listed.emplace_back();
@@ -339,8 +341,8 @@ absl::Status StreamSession::Resume(const std::string& token) {
     gaps[c].not_listed = log.not_listed();
     gaps[c].open = log.open();
     const internal::MetricsState& m = channel.metrics();
-    metrics[c].Restore({series(m.before()), series(m.after()), m.sum_sq_dev(), m.max_abs_dev(),
-                        m.valid()});
+    metrics[c].Restore(
+        {series(m.before()), series(m.after()), m.sum_sq_dev(), m.max_abs_dev(), m.valid()});
   }
   filters_per_channel_ = std::move(filters);
   angles_ = std::move(angles);
@@ -370,8 +372,9 @@ absl::Status StreamSession::OnFrames(const v1::StreamFrames& frames, v1::StreamF
     if (std::isinf(in[i])) {
       return absl::InvalidArgumentError(absl::StrFormat(
           "frames (sequence %d): sample of frame %d, channel \"%s\" is %s: samples must be "
-          "finite (NaN marks a missing sample)", frames.sequence(), i / channels,
-          names_[static_cast<size_t>(i % channels)], in[i] > 0 ? "+Inf" : "-Inf"));
+          "finite (NaN marks a missing sample)",
+          frames.sequence(), i / channels, names_[static_cast<size_t>(i % channels)],
+          in[i] > 0 ? "+Inf" : "-Inf"));
     }
   }
   // Validated whole before any filter state moves: a rejected request changes nothing.

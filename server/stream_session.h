@@ -41,8 +41,8 @@ class StreamSession {
   // The configuration first; then each frames request gives its response in `response`
   // (filled in place, so a long stream reuses one message). Returns false in `answered` for
   // the configuration, which has no response.
-  absl::Status OnRequest(const v1::StreamFilterRequest& request,
-                         v1::StreamFilterResponse& response, bool& answered);
+  absl::Status OnRequest(const v1::StreamFilterRequest& request, v1::StreamFilterResponse& response,
+                         bool& answered);
 
   // After the client's last request (requires the configuration).
   absl::StatusOr<v1::StreamSummary> Finish() const;
@@ -72,7 +72,7 @@ class StreamSession {
   std::vector<std::optional<AngleUnwrapper>> angles_;
   std::vector<StreamGaps> gaps_;
   std::vector<std::string> gap_fill_;  // Per channel: ChannelResult.gap_fill.
-  double frame_rate_ = 0.0;  // 0 = unknown; then no filter needs it.
+  double frame_rate_ = 0.0;            // 0 = unknown; then no filter needs it.
   std::vector<MetricsAccumulator> metrics_;
   ReviewThresholds thresholds_;
   std::string filters_;

@@ -61,11 +61,11 @@ absl::StatusOr<std::string> FindAsfFor(const std::string& amc_path, const std::s
       found.push_back(e.path().filename().string());
   }
   if (found.size() == 1) return (dir / found[0]).string();
-  return absl::NotFoundError(absl::StrCat(amc_path, ": no ASF skeleton: ReadOptions.asf_path is not set, ",
-                                          named.string(), " does not exist, and ", dir.string(), " holds ",
-                                          found.size(), " .asf files", found.empty() ? "" : " (",
-                                          absl::StrJoin(found, ", "),
-                                          found.empty() ? "" : ") where only one would be taken"));
+  return absl::NotFoundError(
+      absl::StrCat(amc_path, ": no ASF skeleton: ReadOptions.asf_path is not set, ", named.string(),
+                   " does not exist, and ", dir.string(), " holds ", found.size(), " .asf files",
+                   found.empty() ? "" : " (", absl::StrJoin(found, ", "),
+                   found.empty() ? "" : ") where only one would be taken"));
 }
 
 absl::StatusOr<MocapClip> ReadAmc(const std::string& path, const std::string& asf_path) {
@@ -89,7 +89,8 @@ absl::StatusOr<MocapClip> ReadAmc(const std::string& path, const std::string& as
     if (!words.empty() && words[0][0] != '#' && words[0][0] != ':') {
       return LineError(
           *file, i,
-          absl::StrCat("expected a frame number, a ':' keyword or a '#' comment, found '", words[0], "'"));
+          absl::StrCat("expected a frame number, a ':' keyword or a '#' comment, found '", words[0],
+                       "'"));
     }
     if (!words.empty() && absl::EqualsIgnoreCase(words[0], ":DEGREES")) degrees = true;
     if (!words.empty() && absl::EqualsIgnoreCase(words[0], ":RADIANS")) degrees = false;
@@ -102,7 +103,8 @@ absl::StatusOr<MocapClip> ReadAmc(const std::string& path, const std::string& as
     layout->header_lines.push_back(lines[i]);
   }
   if (i == lines.size())
-    return LineError(*file, lines.empty() ? 0 : i - 1, "expected a frame number: the file has no frames");
+    return LineError(*file, lines.empty() ? 0 : i - 1,
+                     "expected a frame number: the file has no frames");
 
   MocapClip clip;
   clip.format = ClipFormat::kAmc;
@@ -115,8 +117,8 @@ absl::StatusOr<MocapClip> ReadAmc(const std::string& path, const std::string& as
     for (const AmcLayout::Segment& s : layout->segments) {
       if (slots.at(s.name).last_frame != clip.frames) {
         return LineError(*file, frame_line,
-                         absl::StrCat("frame ", layout->frame_lines.back(), " lacks segment '", s.name,
-                                      "', which frame 1 lists"));
+                         absl::StrCat("frame ", layout->frame_lines.back(), " lacks segment '",
+                                      s.name, "', which frame 1 lists"));
       }
     }
     return absl::OkStatus();
@@ -135,7 +137,8 @@ absl::StatusOr<MocapClip> ReadAmc(const std::string& path, const std::string& as
     const std::string name(words[0]);
     const AsfSegment* segment = skeleton->Find(name);
     if (segment == nullptr)
-      return LineError(*file, i, absl::StrCat("segment '", name, "' is not in the skeleton ", *asf));
+      return LineError(*file, i,
+                       absl::StrCat("segment '", name, "' is not in the skeleton ", *asf));
     if (words.size() - 1 != segment->dofs.size()) {
       return LineError(*file, i,
                        absl::StrCat("segment '", name, "' has ", words.size() - 1,
@@ -153,13 +156,16 @@ absl::StatusOr<MocapClip> ReadAmc(const std::string& path, const std::string& as
     } else if (slot == slots.end()) {
       return LineError(
           *file, i,
-          absl::StrCat("segment '", name, "' is not in frame 1; every frame must list the same segments"));
+          absl::StrCat("segment '", name,
+                       "' is not in frame 1; every frame must list the same segments"));
     } else if (slot->second.last_frame == clip.frames) {
       return LineError(
-          *file, i, absl::StrCat("segment '", name, "' appears twice in frame ", layout->frame_lines.back()));
+          *file, i,
+          absl::StrCat("segment '", name, "' appears twice in frame ", layout->frame_lines.back()));
     }
     slot->second.last_frame = clip.frames;
-    const size_t base = static_cast<size_t>(clip.frames - 1) * clip.channels.size() + slot->second.channel;
+    const size_t base =
+        static_cast<size_t>(clip.frames - 1) * clip.channels.size() + slot->second.channel;
     for (size_t k = 1; k < words.size(); ++k) {
       const std::optional<double> v = ParseNumber(words[k]);
       if (!v) {
@@ -178,9 +184,10 @@ absl::StatusOr<MocapClip> ReadAmc(const std::string& path, const std::string& as
 absl::Status WriteAmc(const MocapClip& clip, const std::string& path) {
   const auto* layout = dynamic_cast<const AmcLayout*>(clip.layout.get());
   if (layout == nullptr) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "write ", path,
-        ": AMC is written from a clip read from an AMC file (it gives the segments); this one was not"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("write ", path,
+                     ": AMC is written from a clip read from an AMC file (it gives the segments); "
+                     "this one was not"));
   }
   if (absl::Status s = CheckClipShape(clip, path); !s.ok()) return s;
   if (absl::Status s = CheckChannelNames(clip, layout->channel_names, path); !s.ok()) return s;

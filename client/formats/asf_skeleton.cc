@@ -50,8 +50,9 @@ absl::StatusOr<AsfSkeleton> ReadAsf(const std::string& path) {
     if (words.empty() || words[0][0] == '#') continue;
     if (words[0][0] == ':') {
       if (in_bone)
-        return LineError(*file, i,
-                         absl::StrCat("expected 'end' closing the bone begun on line ", bone_line + 1));
+        return LineError(
+            *file, i,
+            absl::StrCat("expected 'end' closing the bone begun on line ", bone_line + 1));
       section = words[0];
       continue;
     }
@@ -63,23 +64,26 @@ absl::StatusOr<AsfSkeleton> ReadAsf(const std::string& path) {
     } else if (section == ":root" && words[0] == "order") {
       for (size_t w = 1; w < words.size(); ++w) {
         if (!IsRootDof(words[w])) {
-          return LineError(*file, i,
-                           absl::StrCat("root order: expected TX TY TZ RX RY RZ, found '", words[w], "'"));
+          return LineError(
+              *file, i,
+              absl::StrCat("root order: expected TX TY TZ RX RY RZ, found '", words[w], "'"));
         }
         skeleton.segments[0].dofs.emplace_back(words[w]);
       }
     } else if (section == ":bonedata") {
       if (words[0] == "begin") {
         if (in_bone)
-          return LineError(*file, i,
-                           absl::StrCat("expected 'end' before 'begin' (bone of line ", bone_line + 1, ")"));
+          return LineError(
+              *file, i,
+              absl::StrCat("expected 'end' before 'begin' (bone of line ", bone_line + 1, ")"));
         in_bone = true;
         bone_line = i;
         bone = AsfSegment{};
       } else if (words[0] == "end") {
         if (!in_bone) return LineError(*file, i, "'end' without 'begin'");
         if (bone.name.empty())
-          return LineError(*file, i, absl::StrCat("the bone begun on line ", bone_line + 1, " has no name"));
+          return LineError(*file, i,
+                           absl::StrCat("the bone begun on line ", bone_line + 1, " has no name"));
         if (skeleton.Find(bone.name) != nullptr)
           return LineError(*file, i, absl::StrCat("bone '", bone.name, "' is defined twice"));
         skeleton.segments.push_back(std::move(bone));
@@ -90,8 +94,9 @@ absl::StatusOr<AsfSkeleton> ReadAsf(const std::string& path) {
       } else if (in_bone && words[0] == "dof") {
         for (size_t w = 1; w < words.size(); ++w) {
           if (!IsBoneDof(words[w])) {
-            return LineError(*file, i,
-                             absl::StrCat("dof: expected rx ry rz tx ty tz or l, found '", words[w], "'"));
+            return LineError(
+                *file, i,
+                absl::StrCat("dof: expected rx ry rz tx ty tz or l, found '", words[w], "'"));
           }
           bone.dofs.emplace_back(words[w]);
         }

@@ -34,7 +34,8 @@ v1::ChannelKind BvhChannelKind(absl::string_view channel) {
 // Recursive descent over the HIERARCHY's tokens: braces and keywords may share lines.
 class HierarchyParser {
  public:
-  HierarchyParser(const TextFile& file, size_t motion_line) : file_(file), motion_line_(motion_line) {
+  HierarchyParser(const TextFile& file, size_t motion_line)
+      : file_(file), motion_line_(motion_line) {
     for (size_t i = 0; i < motion_line; ++i) {
       for (absl::string_view word : SplitWords(file.lines[i])) tokens_.push_back({word, i});
     }
@@ -57,10 +58,14 @@ class HierarchyParser {
   }
 
  private:
-  absl::Status ErrorAt(size_t line, absl::string_view what) const { return LineError(file_, line, what); }
+  absl::Status ErrorAt(size_t line, absl::string_view what) const {
+    return LineError(file_, line, what);
+  }
 
   // Where the hierarchy stops: MOTION, or the end of the file if it has none.
-  size_t EndLine() const { return motion_line_ < file_.lines.size() ? motion_line_ : file_.lines.size() - 1; }
+  size_t EndLine() const {
+    return motion_line_ < file_.lines.size() ? motion_line_ : file_.lines.size() - 1;
+  }
   absl::string_view EndWhat() const {
     return motion_line_ < file_.lines.size() ? "MOTION" : "the end of the file";
   }
@@ -68,7 +73,8 @@ class HierarchyParser {
   // After a ROOT or JOINT keyword: its name, then "{ ... }".
   absl::Status ParseJoint(absl::string_view kind, int depth) {
     if (depth > kMaxJointDepth) return ErrorAt(tokens_[next_ - 1].line, "joints nested too deep");
-    if (next_ >= tokens_.size()) return ErrorAt(EndLine(), absl::StrCat("expected a name after ", kind));
+    if (next_ >= tokens_.size())
+      return ErrorAt(EndLine(), absl::StrCat("expected a name after ", kind));
     const Token name = tokens_[next_++];
     const std::string what = absl::StrCat(kind, " ", name.text);
     if (absl::Status s = Expect("{", absl::StrCat("after ", what)); !s.ok()) return s;
@@ -122,8 +128,8 @@ class HierarchyParser {
     ++next_;
     for (int i = 0; i < count; ++i, ++next_) {
       if (next_ >= tokens_.size() || tokens_[next_].line != line) {
-        return ErrorAt(line,
-                       absl::StrCat("CHANNELS of ", what, " declares ", count, " channels but names ", i));
+        return ErrorAt(line, absl::StrCat("CHANNELS of ", what, " declares ", count,
+                                          " channels but names ", i));
       }
       const absl::string_view channel = tokens_[next_].text;
       channels_.push_back({absl::StrCat(joint, ".", channel), BvhChannelKind(channel)});
@@ -133,11 +139,13 @@ class HierarchyParser {
 
   absl::Status Expect(absl::string_view text, absl::string_view where) {
     if (next_ >= tokens_.size()) {
-      return ErrorAt(EndLine(), absl::StrCat("expected '", text, "' ", where, ", found ", EndWhat()));
+      return ErrorAt(EndLine(),
+                     absl::StrCat("expected '", text, "' ", where, ", found ", EndWhat()));
     }
     const Token& t = tokens_[next_++];
     if (!absl::EqualsIgnoreCase(t.text, text)) {
-      return ErrorAt(t.line, absl::StrCat("expected '", text, "' ", where, ", found '", t.text, "'"));
+      return ErrorAt(t.line,
+                     absl::StrCat("expected '", text, "' ", where, ", found '", t.text, "'"));
     }
     return absl::OkStatus();
   }
@@ -177,7 +185,8 @@ absl::StatusOr<MocapClip> ReadBvh(const std::string& path) {
     return LineError(*file, lines.size() - 1, "expected MOTION after the hierarchy");
 
   auto layout = std::make_shared<BvhLayout>();
-  layout->header_lines.assign(lines.begin(), lines.begin() + static_cast<std::ptrdiff_t>(motion) + 1);
+  layout->header_lines.assign(lines.begin(),
+                              lines.begin() + static_cast<std::ptrdiff_t>(motion) + 1);
   layout->eol = file->eol;
   layout->final_eol = file->final_eol;
   for (const MocapChannel& c : *channels) layout->channel_names.push_back(c.name);
@@ -241,9 +250,10 @@ absl::StatusOr<MocapClip> ReadBvh(const std::string& path) {
 absl::Status WriteBvh(const MocapClip& clip, const std::string& path) {
   const auto* layout = dynamic_cast<const BvhLayout*>(clip.layout.get());
   if (layout == nullptr) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "write ", path,
-        ": BVH is written from a clip read from a BVH file (it gives the hierarchy); this one was not"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("write ", path,
+                     ": BVH is written from a clip read from a BVH file (it gives the hierarchy); "
+                     "this one was not"));
   }
   if (absl::Status s = CheckClipShape(clip, path); !s.ok()) return s;
   if (absl::Status s = CheckChannelNames(clip, layout->channel_names, path); !s.ok()) return s;

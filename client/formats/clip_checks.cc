@@ -15,18 +15,20 @@ absl::Status CheckClipShape(const MocapClip& clip, const std::string& path) {
   }
   const size_t expected = static_cast<size_t>(clip.frames) * clip.channels.size();
   if (clip.samples.size() != expected) {
-    return absl::InvalidArgumentError(absl::StrCat("write ", path, ": clip.samples has ", clip.samples.size(),
-                                                   " values, expected frames x channels = ", clip.frames,
-                                                   " x ", clip.channels.size(), " = ", expected));
+    return absl::InvalidArgumentError(
+        absl::StrCat("write ", path, ": clip.samples has ", clip.samples.size(),
+                     " values, expected frames x channels = ", clip.frames, " x ",
+                     clip.channels.size(), " = ", expected));
   }
   if (!std::isfinite(clip.frame_rate) || clip.frame_rate <= 0) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("write ", path, ": clip.frame_rate = ", clip.frame_rate, " must be finite and > 0"));
+    return absl::InvalidArgumentError(absl::StrCat(
+        "write ", path, ": clip.frame_rate = ", clip.frame_rate, " must be finite and > 0"));
   }
   return absl::OkStatus();
 }
 
-absl::Status CheckAllFinite(const MocapClip& clip, const std::string& path, absl::string_view format) {
+absl::Status CheckAllFinite(const MocapClip& clip, const std::string& path,
+                            absl::string_view format) {
   const size_t channels = clip.channels.size();
   for (size_t i = 0; i < clip.samples.size(); ++i) {
     if (std::isfinite(clip.samples[i])) continue;
@@ -41,9 +43,9 @@ absl::Status CheckAllFinite(const MocapClip& clip, const std::string& path, absl
 absl::Status CheckChannelNames(const MocapClip& clip, const std::vector<std::string>& expected,
                                const std::string& path) {
   if (clip.channels.size() != expected.size()) {
-    return absl::InvalidArgumentError(absl::StrCat("write ", path, ": the clip has ", clip.channels.size(),
-                                                   " channels, the file it was read from has ",
-                                                   expected.size()));
+    return absl::InvalidArgumentError(
+        absl::StrCat("write ", path, ": the clip has ", clip.channels.size(),
+                     " channels, the file it was read from has ", expected.size()));
   }
   for (size_t c = 0; c < expected.size(); ++c) {
     if (clip.channels[c].name != expected[c]) {

@@ -16,7 +16,8 @@ absl::Status CheckClipShape(const MocapClip& clip, const std::string& path);
 
 // For formats without a missing value (BVH, AMC): the first NaN or infinite sample, named by
 // frame (1-based, as the files number them) and channel.
-absl::Status CheckAllFinite(const MocapClip& clip, const std::string& path, absl::string_view format);
+absl::Status CheckAllFinite(const MocapClip& clip, const std::string& path,
+                            absl::string_view format);
 
 // The clip's channel names are `expected` (the ones the layout was read with), in order.
 absl::Status CheckChannelNames(const MocapClip& clip, const std::vector<std::string>& expected,

@@ -25,7 +25,8 @@ std::vector<absl::string_view> SplitCells(absl::string_view line) {
 }
 
 absl::string_view Unquote(absl::string_view name) {
-  if (name.size() >= 2 && name.front() == '"' && name.back() == '"') return name.substr(1, name.size() - 2);
+  if (name.size() >= 2 && name.front() == '"' && name.back() == '"')
+    return name.substr(1, name.size() - 2);
   return name;
 }
 
@@ -45,10 +46,11 @@ absl::Status CheckUniformTimes(const TextFile& file, const std::vector<double>& 
   for (size_t f = 1; f < times.size(); ++f) {
     const double step = times[f] - times[f - 1];
     if (std::abs(step - mean_step) > kCsvTimeStepTolerance * mean_step) {
-      return LineError(file, row_lines[f],
-                       absl::StrCat("time step ", step, " (from ", times[f - 1], " to ", times[f],
-                                    ") differs from the mean step ", mean_step, " by more than ",
-                                    100 * kCsvTimeStepTolerance, "%: frames must be evenly spaced"));
+      return LineError(
+          file, row_lines[f],
+          absl::StrCat("time step ", step, " (from ", times[f - 1], " to ", times[f],
+                       ") differs from the mean step ", mean_step, " by more than ",
+                       100 * kCsvTimeStepTolerance, "%: frames must be evenly spaced"));
     }
   }
   return absl::OkStatus();
@@ -106,29 +108,33 @@ absl::StatusOr<MocapClip> ReadCsv(const std::string& path, double frame_rate_wit
     if (name.empty()) return LineError(*file, 0, absl::StrCat("column ", c + 1, " has no name"));
     if (name.find_first_of("\r\n") != absl::string_view::npos) {
       // A bare carriage return inside a cell: a name no CSV writer could give back.
-      return LineError(*file, 0, absl::StrCat("column ", c + 1, " has a carriage return in its name"));
+      return LineError(*file, 0,
+                       absl::StrCat("column ", c + 1, " has a carriage return in its name"));
     }
     if (!names.insert(std::string(name)).second)
       return LineError(*file, 0, absl::StrCat("column '", name, "' appears twice"));
     clip.channels.push_back({std::string(name), ChannelKindFromName(name)});
   }
-  if (clip.channels.empty()) return LineError(*file, 0, "expected channel columns besides the time column");
-  if (lines.size() < 2) return LineError(*file, 0, "expected rows of values after the header, found none");
+  if (clip.channels.empty())
+    return LineError(*file, 0, "expected channel columns besides the time column");
+  if (lines.size() < 2)
+    return LineError(*file, 0, "expected rows of values after the header, found none");
 
   std::vector<size_t> row_lines;
   for (size_t i = 1; i < lines.size(); ++i) {
     const std::vector<absl::string_view> cells = SplitCells(lines[i]);
     if (cells.size() != header.size()) {
-      return LineError(*file, i,
-                       absl::StrCat("row has ", cells.size(), " cells, the header has ", header.size()));
+      return LineError(
+          *file, i,
+          absl::StrCat("row has ", cells.size(), " cells, the header has ", header.size()));
     }
     for (size_t c = 0; c < cells.size(); ++c) {
       const bool missing = cells[c].empty() || absl::EqualsIgnoreCase(cells[c], "nan");
       const std::optional<double> v = missing ? std::nullopt : ParseNumber(cells[c]);
       if (!v && (!missing || (has_time && c == 0))) {
-        return LineError(
-            *file, i,
-            absl::StrCat("column '", Unquote(header[c]), "': expected a number, found '", cells[c], "'"));
+        return LineError(*file, i,
+                         absl::StrCat("column '", Unquote(header[c]),
+                                      "': expected a number, found '", cells[c], "'"));
       }
       if (has_time && c == 0) {
         layout->times.push_back(*v);
@@ -163,7 +169,8 @@ absl::Status WriteCsv(const MocapClip& clip, const std::string& path) {
   }
   const auto* layout = dynamic_cast<const CsvLayout*>(clip.layout.get());
   const std::string time_column = layout != nullptr ? layout->time_column : "time";
-  const bool keep_times = layout != nullptr && layout->times.size() == static_cast<size_t>(clip.frames) &&
+  const bool keep_times = layout != nullptr &&
+                          layout->times.size() == static_cast<size_t>(clip.frames) &&
                           layout->frame_rate == clip.frame_rate;
   const double t0 = layout != nullptr && !layout->times.empty() ? layout->times.front() : 0.0;
   const std::string eol = layout != nullptr ? layout->eol : "\n";
@@ -185,21 +192,22 @@ absl::Status WriteCsv(const MocapClip& clip, const std::string& path) {
   for (int64_t f = 0; f < clip.frames; ++f) {
     const size_t frame = static_cast<size_t>(f);
     if (!time_column.empty()) {
-      AppendNumber(out, keep_times ? layout->times[frame] : t0 + static_cast<double>(f) / clip.frame_rate);
+      AppendNumber(
+          out, keep_times ? layout->times[frame] : t0 + static_cast<double>(f) / clip.frame_rate);
     }
     for (size_t c = 0; c < width; ++c) {
       if (c > 0 || !time_column.empty()) out += ',';
       const double v = clip.samples[frame * width + c];
       if (std::isinf(v)) {
-        return absl::InvalidArgumentError(absl::StrCat("write ", path, ": frame ", f + 1, ", channel '",
-                                                       clip.channels[c].name, "' is ", v,
-                                                       ", which CSV cannot hold"));
+        return absl::InvalidArgumentError(absl::StrCat("write ", path, ": frame ", f + 1,
+                                                       ", channel '", clip.channels[c].name,
+                                                       "' is ", v, ", which CSV cannot hold"));
       }
       if (!std::isnan(v)) {
         AppendNumber(out, v);
       } else if (width == 1 && time_column.empty()) {
         out += "nan";  // A one-cell row left empty would be a blank line, not a row.
-      }  // Else NaN is an empty cell, read back as missing.
+      }                // Else NaN is an empty cell, read back as missing.
     }
     out += eol;
   }

@@ -35,7 +35,8 @@ absl::StatusOr<MocapClip> ReadClip(const std::string& path, const ReadOptions& o
   return absl::InternalError("unreachable");
 }
 
-absl::Status WriteClip(const MocapClip& clip, const std::string& path, std::optional<ClipFormat> format) {
+absl::Status WriteClip(const MocapClip& clip, const std::string& path,
+                       std::optional<ClipFormat> format) {
   switch (format.value_or(clip.format)) {
     case ClipFormat::kBvh:
       return WriteBvh(clip, path);

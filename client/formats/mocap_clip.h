@@ -32,7 +32,7 @@ struct MocapClip {
   std::vector<MocapChannel> channels;
   double frame_rate = 120.0;
   int64_t frames = 0;
-  std::vector<double> samples;  // frames x channels, frame-major; NaN = missing.
+  std::vector<double> samples;               // frames x channels, frame-major; NaN = missing.
   std::shared_ptr<const ClipLayout> layout;  // Null for a clip not read from a file.
 };
 

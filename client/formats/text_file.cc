@@ -17,11 +17,14 @@ namespace smoothd::client {
 
 absl::StatusOr<TextFile> ReadTextFile(const std::string& path) {
   std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) return absl::NotFoundError(absl::StrCat(path, ": no such file"));
+  if (!std::filesystem::exists(path, ec))
+    return absl::NotFoundError(absl::StrCat(path, ": no such file"));
   std::ifstream in(path, std::ios::binary);
-  if (!in) return absl::PermissionDeniedError(absl::StrCat(path, ": cannot open: ", std::strerror(errno)));
+  if (!in)
+    return absl::PermissionDeniedError(absl::StrCat(path, ": cannot open: ", std::strerror(errno)));
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) return absl::DataLossError(absl::StrCat(path, ": read failed: ", std::strerror(errno)));
+  if (in.bad())
+    return absl::DataLossError(absl::StrCat(path, ": read failed: ", std::strerror(errno)));
 
   TextFile file;
   file.path = path;
@@ -47,10 +50,13 @@ absl::StatusOr<TextFile> ReadTextFile(const std::string& path) {
 
 absl::Status WriteTextFile(const std::string& path, absl::string_view text) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) return absl::PermissionDeniedError(absl::StrCat(path, ": cannot create: ", std::strerror(errno)));
+  if (!out)
+    return absl::PermissionDeniedError(
+        absl::StrCat(path, ": cannot create: ", std::strerror(errno)));
   out.write(text.data(), static_cast<std::streamsize>(text.size()));
   out.close();
-  if (!out) return absl::DataLossError(absl::StrCat(path, ": write failed: ", std::strerror(errno)));
+  if (!out)
+    return absl::DataLossError(absl::StrCat(path, ": write failed: ", std::strerror(errno)));
   return absl::OkStatus();
 }
 
@@ -76,7 +82,8 @@ std::optional<double> ParseNumber(absl::string_view token) {
   double value = 0.0;
   const char* end = token.data() + token.size();
   const auto [ptr, ec] = std::from_chars(token.data(), end, value);
-  if (ec != std::errc() || ptr != end || token.empty() || !std::isfinite(value)) return std::nullopt;
+  if (ec != std::errc() || ptr != end || token.empty() || !std::isfinite(value))
+    return std::nullopt;
   return value;
 }
 

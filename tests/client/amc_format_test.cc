@@ -76,16 +76,18 @@ TEST(AmcFormatTest, PaperClipRootRzIsTheRootLinesSixthValue) {
   const MocapClip clip = ReadOk(amc.string());  // Finds 11.asf beside it.
   EXPECT_EQ(clip.frames, 597);                  // The paper's Section 3.2 and shared/README.md.
   EXPECT_EQ(clip.frame_rate, 120.0);            // CMU's rate; the file does not state one.
-  ASSERT_EQ(clip.channels.size(), 62u);         // 29 segments in frame 1: root 6 + the ASF's bone dofs.
+  ASSERT_EQ(clip.channels.size(), 62u);  // 29 segments in frame 1: root 6 + the ASF's bone dofs.
   EXPECT_EQ(clip.channels[0].name, "root.TX");
   EXPECT_EQ(clip.channels[0].kind, v1::CHANNEL_KIND_POSITION);
   EXPECT_EQ(clip.channels[5].name, "root.RZ");
-  EXPECT_EQ(clip.channels[5].kind, v1::CHANNEL_KIND_ROTATION_DEGREES);  // ASF "angle deg", AMC ":DEGREES".
+  EXPECT_EQ(clip.channels[5].kind,
+            v1::CHANNEL_KIND_ROTATION_DEGREES);  // ASF "angle deg", AMC ":DEGREES".
   EXPECT_EQ(clip.channels[6].name, "lowerback.rx");
   // The independent reader of tests/support/amc.h: the sixth value of every root line.
   const std::vector<double> rz = smoothd::testing::ReadPaperChannel3(amc);
   ASSERT_EQ(rz.size(), 597u);
-  for (int64_t f = 0; f < clip.frames; ++f) ASSERT_EQ(clip.samples[f * 62 + 5], rz[f]) << "frame " << f + 1;
+  for (int64_t f = 0; f < clip.frames; ++f)
+    ASSERT_EQ(clip.samples[f * 62 + 5], rz[f]) << "frame " << f + 1;
   EXPECT_EQ(rz[0], 3.92364);  // 11_01.amc line 6.
 }
 
@@ -95,8 +97,9 @@ TEST(AmcFormatTest, ChannelsFollowFrameOneWithTheAsfsDofsAndSkipDoflessSegments)
   const MocapClip clip = ReadOk(dir.Write("07_02.amc", kAmc));
   std::vector<std::string> names;
   for (const MocapChannel& c : clip.channels) names.push_back(c.name);
-  EXPECT_EQ(names, (std::vector<std::string>{"root.TX", "root.TY", "root.TZ", "root.RX", "root.RY", "root.RZ",
-                                             "ltibia.rx", "lfemur.rx", "lfemur.ry", "lfemur.rz"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"root.TX", "root.TY", "root.TZ", "root.RX", "root.RY",
+                                             "root.RZ", "ltibia.rx", "lfemur.rx", "lfemur.ry",
+                                             "lfemur.rz"}));
   EXPECT_EQ(clip.channels[7].kind, v1::CHANNEL_KIND_ROTATION_DEGREES);
   EXPECT_EQ(clip.frames, 2);
   // Frame 2 lists lfemur first; its values still land in frame 1's order (kAmc's lines 9-11).
@@ -119,12 +122,14 @@ TEST(AmcFormatTest, SkeletonIsTheOptionElseThePrefixElseTheOnlyAsf) {
   ScratchDir none;
   const absl::StatusOr<MocapClip> missing = ReadAmc(none.Write("09_01.amc", kAmc), "");
   EXPECT_EQ(missing.status().code(), absl::StatusCode::kNotFound);
-  EXPECT_TRUE(Contains(missing.status().message(),
-                       "ReadOptions.asf_path is not set, " + none.File("09.asf") + " does not exist, and "));
+  EXPECT_TRUE(Contains(
+      missing.status().message(),
+      "ReadOptions.asf_path is not set, " + none.File("09.asf") + " does not exist, and "));
   EXPECT_TRUE(Contains(missing.status().message(), "holds 0 .asf files"));
   none.Write("a.asf", kAsf);
   none.Write("b.asf", kAsf);
-  EXPECT_TRUE(Contains(ReadAmc(none.File("09_01.amc"), "").status().message(), "holds 2 .asf files ("));
+  EXPECT_TRUE(
+      Contains(ReadAmc(none.File("09_01.amc"), "").status().message(), "holds 2 .asf files ("));
   EXPECT_EQ(ReadAmc(none.File("09_01.amc"), none.File("absent.asf")).status().code(),
             absl::StatusCode::kNotFound);
 }
@@ -167,7 +172,8 @@ TEST(AmcFormatTest, WriterRefusesNanNamingFrameAndChannel) {
   clip.samples[10 + 8] = std::nan("");  // Frame 2, channel 8 = lfemur.ry.
   const absl::Status s = WriteAmc(clip, dir.File("out.amc"));
   EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_TRUE(Contains(s.message(), "frame 2, channel 'lfemur.ry' is nan: AMC has no missing value"));
+  EXPECT_TRUE(
+      Contains(s.message(), "frame 2, channel 'lfemur.ry' is nan: AMC has no missing value"));
 }
 
 TEST(AmcFormatTest, MalformedFilesNameFileLineAndWhatWasExpected) {
@@ -189,7 +195,8 @@ TEST(AmcFormatTest, MalformedFilesNameFileLineAndWhatWasExpected) {
   p = with("07_05.amc", "ltibia 41", "lfemur 11 21 31");
   EXPECT_EQ(ErrorOf(p), p + ":11: segment 'lfemur' appears twice in frame 2");
   p = with("07_06.amc", ":DEGREES", "DEGREES");
-  EXPECT_EQ(ErrorOf(p), p + ":3: expected a frame number, a ':' keyword or a '#' comment, found 'DEGREES'");
+  EXPECT_EQ(ErrorOf(p),
+            p + ":3: expected a frame number, a ':' keyword or a '#' comment, found 'DEGREES'");
   p = dir.Write("07_07.amc", "# nothing\n:FULLY-SPECIFIED\n");
   EXPECT_EQ(ErrorOf(p), p + ":2: expected a frame number: the file has no frames");
 

@@ -108,13 +108,14 @@ TEST(BvhFormatTest, FrameCountIsTheLinesPresentWhateverFramesSays) {
 
   // The writer states the true count, so strict readers (which stop at "Frames:") agree.
   ASSERT_TRUE(WriteBvh(fewer, dir.File("out.bvh")).ok());
-  EXPECT_TRUE(
-      Contains(smoothd::testing::ReadBytes(dir.File("out.bvh")), "MOTION\nFrames: 3\nFrame Time: 0.04\n"));
+  EXPECT_TRUE(Contains(smoothd::testing::ReadBytes(dir.File("out.bvh")),
+                       "MOTION\nFrames: 3\nFrame Time: 0.04\n"));
 }
 
 TEST(BvhFormatTest, WritesTheSamplesItIsGivenAndANewFrameTime) {
   ScratchDir dir;
-  MocapClip clip = ReadOk(dir.Write("small.bvh", std::string(kSmallBvh) + "Frames: 3\n" + kThreeFrames));
+  MocapClip clip =
+      ReadOk(dir.Write("small.bvh", std::string(kSmallBvh) + "Frames: 3\n" + kThreeFrames));
   clip.samples[4] = 0.1 + 0.2;  // Not representable in few digits: written as 0.30000000000000004.
   clip.frame_rate = 50;
   ASSERT_TRUE(WriteBvh(clip, dir.File("out.bvh")).ok());
@@ -126,20 +127,24 @@ TEST(BvhFormatTest, WritesTheSamplesItIsGivenAndANewFrameTime) {
 
 TEST(BvhFormatTest, WriterRefusesNanNamingFrameAndChannel) {
   ScratchDir dir;
-  MocapClip clip = ReadOk(dir.Write("small.bvh", std::string(kSmallBvh) + "Frames: 3\n" + kThreeFrames));
+  MocapClip clip =
+      ReadOk(dir.Write("small.bvh", std::string(kSmallBvh) + "Frames: 3\n" + kThreeFrames));
   clip.samples[1 * 9 + 3] = std::nan("");
   const absl::Status s = WriteBvh(clip, dir.File("out.bvh"));
   EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_TRUE(Contains(s.message(), "frame 2, channel 'Hips.Zrotation' is nan: BVH has no missing value"));
+  EXPECT_TRUE(
+      Contains(s.message(), "frame 2, channel 'Hips.Zrotation' is nan: BVH has no missing value"));
   EXPECT_FALSE(std::filesystem::exists(dir.File("out.bvh")));
 }
 
 TEST(BvhFormatTest, WriterRefusesAClipWithoutBvhLayoutOrWithOtherChannels) {
   ScratchDir dir;
-  MocapClip clip = ReadOk(dir.Write("small.bvh", std::string(kSmallBvh) + "Frames: 3\n" + kThreeFrames));
+  MocapClip clip =
+      ReadOk(dir.Write("small.bvh", std::string(kSmallBvh) + "Frames: 3\n" + kThreeFrames));
   clip.channels[2].name = "Hips.Renamed";
-  EXPECT_TRUE(Contains(WriteBvh(clip, dir.File("a.bvh")).message(),
-                       "channel 2 is 'Hips.Renamed', the file it was read from has 'Hips.Zposition' there"));
+  EXPECT_TRUE(Contains(
+      WriteBvh(clip, dir.File("a.bvh")).message(),
+      "channel 2 is 'Hips.Renamed', the file it was read from has 'Hips.Zposition' there"));
   clip.layout = nullptr;
   EXPECT_TRUE(Contains(WriteBvh(clip, dir.File("b.bvh")).message(),
                        "BVH is written from a clip read from a BVH file"));
@@ -154,21 +159,25 @@ TEST(BvhFormatTest, MalformedFilesNameFileLineAndWhatWasExpected) {
     return text;
   };
   // Line numbers count kSmallBvh's lines from 1.
-  std::string p = dir.Write("brace.bvh", with("  JOINT LeftLeg\n  {\n", "  JOINT LeftLeg\n  OFFSET\n"));
+  std::string p =
+      dir.Write("brace.bvh", with("  JOINT LeftLeg\n  {\n", "  JOINT LeftLeg\n  OFFSET\n"));
   EXPECT_EQ(ErrorOf(p), p + ":7: expected '{' after JOINT LeftLeg, found 'OFFSET'");
   p = dir.Write("truncated.bvh",
                 std::string(kSmallBvh).substr(0, std::string(kSmallBvh).find("    End Site")));
   EXPECT_EQ(ErrorOf(p), p + ":9: expected '}' closing JOINT LeftLeg before the end of the file");
-  p = dir.Write("count.bvh", with("1.5 2.5 3.5 11 21 31 -1.5 -2.5 -3.5", "1.5 2.5 3.5 11 21 31 -1.5 -2.5"));
+  p = dir.Write("count.bvh",
+                with("1.5 2.5 3.5 11 21 31 -1.5 -2.5 -3.5", "1.5 2.5 3.5 11 21 31 -1.5 -2.5"));
   EXPECT_EQ(ErrorOf(p), p + ":20: frame 2 has 8 values, the hierarchy declares 9 channels");
   p = dir.Write("number.bvh", with("2 3 4 12 22 32", "2 3 4 12 abc 32"));
-  EXPECT_EQ(ErrorOf(p), p + ":21: frame 3, channel 'Hips.Yrotation': expected a number, found 'abc'");
+  EXPECT_EQ(ErrorOf(p),
+            p + ":21: frame 3, channel 'Hips.Yrotation': expected a number, found 'abc'");
   p = dir.Write("channels.bvh",
                 with("CHANNELS 3 Zrotation Yrotation Xrotation", "CHANNELS 3 Zrotation Yrotation"));
   EXPECT_EQ(ErrorOf(p), p + ":9: CHANNELS of JOINT LeftLeg declares 3 channels but names 2");
   p = dir.Write("frametime.bvh", with("Frame Time: 0.04", "Frame Time: 0"));
   EXPECT_EQ(ErrorOf(p), p + ":18: expected 'Frame Time: SECONDS' (> 0) after Frames");
-  p = dir.Write("nomotion.bvh", std::string(kSmallBvh).substr(0, std::string(kSmallBvh).find("MOTION")));
+  p = dir.Write("nomotion.bvh",
+                std::string(kSmallBvh).substr(0, std::string(kSmallBvh).find("MOTION")));
   EXPECT_EQ(ErrorOf(p), p + ":15: expected MOTION after the hierarchy");
   EXPECT_EQ(ReadBvh(dir.File("absent.bvh")).status().code(), absl::StatusCode::kNotFound);
 }

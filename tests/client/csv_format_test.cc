@@ -153,8 +153,8 @@ TEST(CsvFormatTest, MalformedFilesNameFileLineAndWhatWasExpected) {
   p = dir.Write("notime.csv", "time,a\n0,1\n,2\n");
   EXPECT_EQ(ErrorOf(p), p + ":3: column 'time': expected a number, found ''");
   p = dir.Write("uneven.csv", "time,a\n0,1\n0.1,2\n0.3,3\n0.4,4\n");  // Mean step 0.1333.
-  EXPECT_TRUE(
-      Contains(ErrorOf(p), p + ":3: time step 0.1 (from 0 to 0.1) differs from the mean step 0.133333"));
+  EXPECT_TRUE(Contains(
+      ErrorOf(p), p + ":3: time step 0.1 (from 0 to 0.1) differs from the mean step 0.133333"));
   p = dir.Write("twice.csv", "a,b,a\n1,2,3\n");
   EXPECT_EQ(ErrorOf(p), p + ":1: column 'a' appears twice");
   EXPECT_EQ(ReadCsv(dir.File("absent.csv"), 120).status().code(), absl::StatusCode::kNotFound);

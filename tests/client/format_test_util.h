@@ -25,9 +25,9 @@ class ScratchDir {
  public:
   ScratchDir() {
     const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ =
-        std::filesystem::temp_directory_path() / (std::string("smoothd_formats_") + info->test_suite_name() +
-                                                  "_" + info->name() + "_" + std::to_string(::getpid()));
+    path_ = std::filesystem::temp_directory_path() /
+            (std::string("smoothd_formats_") + info->test_suite_name() + "_" + info->name() + "_" +
+             std::to_string(::getpid()));
     std::filesystem::remove_all(path_);
     std::filesystem::create_directories(path_);
   }
@@ -81,7 +81,8 @@ inline void ExpectSameTextUpToNumberSpelling(const std::string& original_path,
       same = x && y && *x == *y;
     }
     if (!same) {
-      ADD_FAILURE() << "line " << i + 1 << " differs:\n  read:    " << la[i] << "\n  written: " << lb[i];
+      ADD_FAILURE() << "line " << i + 1 << " differs:\n  read:    " << la[i]
+                    << "\n  written: " << lb[i];
       ++reported;
     }
   }

@@ -24,7 +24,8 @@ TEST(MocapClipTest, FormatFromPathGoesByExtensionInAnyCase) {
 TEST(MocapClipTest, ReadClipRefusesAnUnknownExtension) {
   const absl::StatusOr<MocapClip> clip = ReadClip("motion.c3d");
   EXPECT_EQ(clip.status().code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_EQ(clip.status().message(), "motion.c3d: unknown clip format; expected .bvh, .amc or .csv");
+  EXPECT_EQ(clip.status().message(),
+            "motion.c3d: unknown clip format; expected .bvh, .amc or .csv");
 }
 
 TEST(MocapClipTest, BvhAndAmcNeedTheirOwnLayoutButCsvTakesAnyClip) {
@@ -33,8 +34,10 @@ TEST(MocapClipTest, BvhAndAmcNeedTheirOwnLayoutButCsvTakesAnyClip) {
   clip.channels = {{"x", v1::CHANNEL_KIND_POSITION}};
   clip.frames = 2;
   clip.samples = {1, 2};
-  EXPECT_EQ(WriteClip(clip, dir.File("a.bvh"), ClipFormat::kBvh).code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_EQ(WriteClip(clip, dir.File("a.amc"), ClipFormat::kAmc).code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(WriteClip(clip, dir.File("a.bvh"), ClipFormat::kBvh).code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(WriteClip(clip, dir.File("a.amc"), ClipFormat::kAmc).code(),
+            absl::StatusCode::kInvalidArgument);
   EXPECT_TRUE(WriteClip(clip, dir.File("a.csv")).ok());  // The clip's own format: kCsv.
   EXPECT_EQ(smoothd::testing::ReadBytes(dir.File("a.csv")),
             "time,x\n0,1\n0.008333333333333333,2\n");  // 1/120 s.

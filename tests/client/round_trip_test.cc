@@ -24,8 +24,8 @@ void ExpectSameClip(const MocapClip& a, const MocapClip& b) {
   }
   ASSERT_EQ(a.samples.size(), b.samples.size());
   for (size_t i = 0; i < a.samples.size(); ++i) {
-    ASSERT_EQ(a.samples[i], b.samples[i])
-        << "frame " << i / a.channels.size() + 1 << ", channel " << a.channels[i % a.channels.size()].name;
+    ASSERT_EQ(a.samples[i], b.samples[i]) << "frame " << i / a.channels.size() + 1 << ", channel "
+                                          << a.channels[i % a.channels.size()].name;
   }
 }
 

@@ -239,7 +239,8 @@ TEST(AnglesTest, TurnLogRewrapsAsTheOfflineFunctionsWithoutTheSamples) {
     }
     // Identity: the smoothed values are within 180 degrees of the unwrapped input, where the
     // turn log's y - 360 k_f is the offline rule's nearest value; in any frame order.
-    for (int64_t f = kFrames - 1; f >= 0; --f) ASSERT_EQ(log.Rewrap(f, smoothed[f]), rewrapped[f]) << f;
+    for (int64_t f = kFrames - 1; f >= 0; --f)
+      ASSERT_EQ(log.Rewrap(f, smoothed[f]), rewrapped[f]) << f;
   }
 }
 

@@ -31,7 +31,8 @@ Problem RandomProblem(int64_t n, int w, int64_t k, int64_t rows, std::mt19937_64
   for (int64_t r = 0; r < rows; ++r) {
     // Every column is some row's first (full rank), the rest at random.
     const int64_t first = r < n ? r : static_cast<int64_t>(rng() % static_cast<uint64_t>(n));
-    const int count = static_cast<int>(std::min<int64_t>(1 + static_cast<int64_t>(rng() % (w + 1)), n - first));
+    const int count =
+        static_cast<int>(std::min<int64_t>(1 + static_cast<int64_t>(rng() % (w + 1)), n - first));
     Problem::Row row{first, {}, {}};
     for (int e = 0; e < count; ++e) {
       row.values.push_back(u(rng));
@@ -67,8 +68,9 @@ TEST(BandQrTest, SolvesLikeADenseLeastSquaresSolveInAnyRowOrder) {
     const int64_t n = 50, k = 3;
     Problem p = RandomProblem(n, w, k, 3 * n, rng);
     const Eigen::MatrixXd reference = p.m.colPivHouseholderQr().solve(p.b);
-    std::stable_sort(p.rows.begin(), p.rows.end(),
-                     [](const Problem::Row& a, const Problem::Row& b) { return a.first < b.first; });
+    std::stable_sort(
+        p.rows.begin(), p.rows.end(),
+        [](const Problem::Row& a, const Problem::Row& b) { return a.first < b.first; });
     EXPECT_LT((SolveBand(p, n, w, k) - reference).cwiseAbs().maxCoeff(), 1e-11) << "w " << w;
     std::shuffle(p.rows.begin(), p.rows.end(), rng);
     EXPECT_LT((SolveBand(p, n, w, k) - reference).cwiseAbs().maxCoeff(), 1e-11)
@@ -92,7 +94,8 @@ TEST(BandQrTest, ItsLdltFactorsTheNormalMatrix) {
   for (int64_t i = 0; i < n; ++i) {
     std::vector<double> column(normal.col(i).data(), normal.col(i).data() + n);
     ldlt->Solve(column.data(), 1);
-    for (int64_t r = 0; r < n; ++r) ASSERT_NEAR(column[static_cast<size_t>(r)], r == i ? 1.0 : 0.0, 1e-11);
+    for (int64_t r = 0; r < n; ++r)
+      ASSERT_NEAR(column[static_cast<size_t>(r)], r == i ? 1.0 : 0.0, 1e-11);
   }
   const Eigen::MatrixXd inverse = normal.inverse();
   const std::vector<double> band = ldlt->InverseBand();
@@ -139,7 +142,8 @@ TEST(BandQrTest, AWeightIsTheRowScaledByItsSquareRootAndFactorRowsStandForTheirR
     weights.push_back(u(rng));
     const double root = std::sqrt(weights.back());
     for (size_t e = 0; e < p.rows[r].values.size(); ++e)
-      scaled_m(static_cast<int64_t>(r), p.rows[r].first + static_cast<int64_t>(e)) = root * p.rows[r].values[e];
+      scaled_m(static_cast<int64_t>(r), p.rows[r].first + static_cast<int64_t>(e)) =
+          root * p.rows[r].values[e];
     for (int64_t j = 0; j < k; ++j)
       scaled_b(static_cast<int64_t>(r), j) = root * p.rows[r].rhs[static_cast<size_t>(j)];
   }
@@ -157,7 +161,8 @@ TEST(BandQrTest, AWeightIsTheRowScaledByItsSquareRootAndFactorRowsStandForTheirR
   BandQr all(n, w, k), half(n, w, k), rest(n, w, k);
   for (size_t r = 0; r < p.rows.size(); ++r) {
     all.AddRow(p.rows[r].first, p.rows[r].values, p.rows[r].rhs.data(), weights[r]);
-    if (r % 2 == 0) half.AddRow(p.rows[r].first, p.rows[r].values, p.rows[r].rhs.data(), weights[r]);
+    if (r % 2 == 0)
+      half.AddRow(p.rows[r].first, p.rows[r].values, p.rows[r].rhs.data(), weights[r]);
   }
   EXPECT_LT(solved(all), 1e-11);
   // The factor rows and the odd rows, merged in order of first column.

@@ -63,7 +63,8 @@ TEST(BandLdlt, InverseBandEqualsTheDenseInverseWithinTheBand) {
   }
   std::vector<double> band(static_cast<size_t>(n * (w + 1)), 0.0);
   for (int64_t j = 0; j < n; ++j) {
-    for (int d = 0; d <= w && j + d < n; ++d) band[static_cast<size_t>(j * (w + 1) + d)] = a(j + d, j);
+    for (int d = 0; d <= w && j + d < n; ++d)
+      band[static_cast<size_t>(j * (w + 1) + d)] = a(j + d, j);
   }
   const std::vector<double> z = BandLdlt::Factor(band, n, w, 1e-12)->InverseBand();
   const Eigen::MatrixXd inverse = a.inverse();  // Eigen's dense LU: the reference.
@@ -82,8 +83,8 @@ TEST(SolvePenalized, UnpenalizedUnitWeightsEqualFitBSplineAndHaveMDegreesOfFreed
   BSplineParams params;
   params.control_points = 30;
   const BSplineFit plain = *FitBSpline(ClipView{y, frames, 1, rate}, params);
-  const BSplineDesign design(
-      KnotVector::ClampedUniform(3, 30, 0.0, FrameTime(frames - 1, rate)), frames, rate);
+  const BSplineDesign design(KnotVector::ClampedUniform(3, 30, 0.0, FrameTime(frames - 1, rate)),
+                             frames, rate);
   const std::vector<double> weights(frames, 1.0);
   const std::optional<PenalizedSolution> s = SolvePenalized(design, weights, y, 2, 0.0, true);
   ASSERT_TRUE(s.has_value());
@@ -103,8 +104,8 @@ TEST(SolvePenalized, EffectiveDofEqualsTheDenseHatTrace) {
   for (int64_t f = 0; f < frames; ++f) y[f] = noise(rng);
   for (int64_t f = 40; f < 50; ++f) weights[f] = 0.0, y[f] = NAN;
   weights[7] = 0.3;
-  const BSplineDesign design(
-      KnotVector::ClampedUniform(3, 25, 0.0, FrameTime(frames - 1, rate)), frames, rate);
+  const BSplineDesign design(KnotVector::ClampedUniform(3, 25, 0.0, FrameTime(frames - 1, rate)),
+                             frames, rate);
   const double lambda = 0.7;
   const std::optional<PenalizedSolution> s = SolvePenalized(design, weights, y, 2, lambda, true);
   ASSERT_TRUE(s.has_value());

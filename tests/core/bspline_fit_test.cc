@@ -144,10 +144,9 @@ TEST(BSplineFitTest, ChannelsWithTheSameGapsShareOneFactorization) {
   // A channel fitted alone gives the same curve as within the group (one solve per column).
   FrameMatrix alone = clip.col(3);
   const BSplineFit single = Fit(alone, 3, 60);
-  EXPECT_LT((single.curve.coefficients().col(0) - fit.curve.coefficients().col(3))
-                .cwiseAbs()
-                .maxCoeff(),
-            1e-12);
+  EXPECT_LT(
+      (single.curve.coefficients().col(0) - fit.curve.coefficients().col(3)).cwiseAbs().maxCoeff(),
+      1e-12);
 }
 
 TEST(BSplineFitTest, ShortGapIsFilledByThePlainFit) {
@@ -264,8 +263,10 @@ TEST(BSplineFitTest, ResidualRmsFromTheNormalEquationsEqualsTheDirectOne) {
 TEST(BSplineFitTest, InvalidParametersAndInputsNameTheField) {
   FrameMatrix clip = FrameMatrix::Constant(10, 1, 1.0);
   const ClipView view = ClipView::Of(clip, kRate);
-  EXPECT_EQ(FitBSpline(view, {0, 5}).status().message(), "bspline.degree = 0: must be between 1 and 7");
-  EXPECT_EQ(FitBSpline(view, {8, 9}).status().message(), "bspline.degree = 8: must be between 1 and 7");
+  EXPECT_EQ(FitBSpline(view, {0, 5}).status().message(),
+            "bspline.degree = 0: must be between 1 and 7");
+  EXPECT_EQ(FitBSpline(view, {8, 9}).status().message(),
+            "bspline.degree = 8: must be between 1 and 7");
   EXPECT_EQ(FitBSpline(view, {3, 3}).status().message(),
             "bspline.control_points = 3 is below degree + 1 = 4");
   EXPECT_EQ(FitBSpline(view, {3, 11}).status().message(),

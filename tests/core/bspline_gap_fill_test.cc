@@ -21,9 +21,7 @@ constexpr double kSigma = 0.2;
 constexpr int64_t kControlPoints[] = {40, 80, 160, 250};  // 16.2 to 2.4 frames a knot span.
 constexpr uint64_t kSeeds = 20;
 
-double Truth(double t) {
-  return 10 * std::sin(2 * M_PI * 0.4 * t) + 3 * std::tanh((t - 2.5) * 4);
-}
+double Truth(double t) { return 10 * std::sin(2 * M_PI * 0.4 * t) + 3 * std::tanh((t - 2.5) * 4); }
 
 double TruthSlope(double t) {
   const double th = std::tanh((t - 2.5) * 4);
@@ -221,8 +219,7 @@ TEST(BSplineGapFillTest, OnlyAGapThatEmptiesAKnotSpanIsRegularized) {
   // knots[s] <= t < knots[s + 1]; a gap of exactly those frames empties it, one frame less does
   // not: the plain fit, scipy's make_lsq_spline with zero weights, is kept.
   const int64_t m = 80;
-  const KnotVector knots =
-      KnotVector::ClampedUniform(3, m, 0.0, FrameTime(kFrames - 1, kRate));
+  const KnotVector knots = KnotVector::ClampedUniform(3, m, 0.0, FrameTime(kFrames - 1, kRate));
   const int64_t s = 40;
   int64_t first = -1, last = -1;
   for (int64_t f = 0; f < kFrames; ++f) {

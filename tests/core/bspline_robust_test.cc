@@ -185,8 +185,8 @@ TEST(BSplineRobustTest, GapsAreFilledByTheGapPenaltyAsInFitBSpline) {
   // clean data outside the gap (within 6 sigma: with 5 frames a span a spike's bounded pull
   // weighs more; measured: Huber 0.37, Tukey 0.43) and its fill close to the clean fill
   // (measured: 0.12, 0.16 with FitBSpline's curvature penalty across the gap; 2.1, 1.8 when
-  // the fill hung on the few samples at its edges, which the weights change). The 5-frame burst is one knot
-  // span at this m: the spline resolves it, so no fit can tell it from motion; its frames
+  // the fill hung on the few samples at its edges, which the weights change). The 5-frame burst is
+  // one knot span at this m: the spline resolves it, so no fit can tell it from motion; its frames
   // are left out of the comparison.
   const Spiked s = MakeSpiked(4);
   FrameMatrix clean = s.clean, spiked = s.spiked;

@@ -50,7 +50,8 @@ TEST(ClipTest, InvalidClipsNameTheFieldAndReason) {
 TEST(ClipTest, EveryFilterValidatesItsClip) {
   const std::vector<double> all_nan = {NAN, NAN, NAN};
   const ClipView clip{all_nan, 3, 1, 120};
-  const std::string expected = "clip channel 0 has no valid sample: every one of its 3 samples is NaN";
+  const std::string expected =
+      "clip channel 0 has no valid sample: every one of its 3 samples is NaN";
   EXPECT_EQ(MovingAverage(clip, {}).status().message(), expected);
   EXPECT_EQ(KalmanFilterClip(clip, {}).status().message(), expected);
 }

@@ -473,13 +473,15 @@ TEST(KalmanCvTest, RestoreRejectsWhatIsNotAState) {
   EXPECT_EQ(k.Restore(s).message(), "constant_velocity state: every value must be finite");
   s = good;
   s.covariance = 1e9;
-  EXPECT_EQ(k.Restore(s).message(),
-            "constant_velocity state: covariance [[0.04, 1e+09], [1e+09, 2540.89]] must be positive "
-            "definite");
+  EXPECT_EQ(
+      k.Restore(s).message(),
+      "constant_velocity state: covariance [[0.04, 1e+09], [1e+09, 2540.89]] must be positive "
+      "definite");
   s = good;
   s.started = false;
-  EXPECT_EQ(k.Restore(s).message(),
-            "constant_velocity state: velocity_known without started is not a state of this filter");
+  EXPECT_EQ(
+      k.Restore(s).message(),
+      "constant_velocity state: velocity_known without started is not a state of this filter");
   s = {};
   s.started = true;
   s.frames_since_first = 2.5;

@@ -40,8 +40,8 @@ TEST(MetricsTest, ChannelMetricsIncludeDeviationAndTheReviewFlag) {
   absl::StatusOr<std::vector<ChannelMetrics>> m =
       ComputeMetrics(ClipView::Of(before, 120), ClipView::Of(after, 120));
   ASSERT_TRUE(m.ok());
-  // Channel 0 (0, 2, 0, 2): SM10 = 6, SM20 = 2 x 4^2 = 32, flattened to 0: %SM1 = %SM2 = 100; deviations
-  // all 1: RMS 1, max 1.
+  // Channel 0 (0, 2, 0, 2): SM10 = 6, SM20 = 2 x 4^2 = 32, flattened to 0: %SM1 = %SM2 = 100;
+  // deviations all 1: RMS 1, max 1.
   const ChannelMetrics& c0 = (*m)[0];
   EXPECT_EQ(c0.sm1_before, 6);
   EXPECT_EQ(c0.sm2_before, 32);
@@ -65,8 +65,8 @@ TEST(MetricsTest, ReviewThresholdIsAParameter) {
   const std::vector<double> in = {0, 10}, out = {1.25, 8.75};
   for (size_t i = 0; i < in.size(); ++i) acc.Add(in[i], out[i]);
   EXPECT_EQ(acc.Finish().pct_sm1, 25);
-  EXPECT_FALSE(acc.Finish().needs_review);                         // Default 30 %.
-  EXPECT_TRUE(acc.Finish(ReviewThresholds{20.0}).needs_review);    // Stricter.
+  EXPECT_FALSE(acc.Finish().needs_review);                       // Default 30 %.
+  EXPECT_TRUE(acc.Finish(ReviewThresholds{20.0}).needs_review);  // Stricter.
 }
 
 TEST(MetricsTest, DeviationSkipsMissingInputSamples) {

@@ -143,7 +143,8 @@ TEST(MovingAverageTest, PaperConventionTreatsEachChannelAsIfAlone) {
   for (auto type : {kTrailing, kCentered}) {
     absl::StatusOr<FrameMatrix> out = MovingAverage(ClipView::Of(both, 120.0), {3, type, kPaper});
     ASSERT_TRUE(out.ok());
-    const std::vector<double> alone_a = Smooth(a, {3, type, kPaper}), alone_b = Smooth(b, {3, type, kPaper});
+    const std::vector<double> alone_a = Smooth(a, {3, type, kPaper}),
+                              alone_b = Smooth(b, {3, type, kPaper});
     for (int f = 0; f < 9; ++f) {
       EXPECT_EQ((*out)(f, 0), alone_a[static_cast<size_t>(f)]) << f;
       EXPECT_EQ((*out)(f, 1), alone_b[static_cast<size_t>(f)]) << f;
@@ -163,8 +164,8 @@ TEST(MovingAverageTest, StreamingSumDoesNotDriftOverLongRuns) {
     last = stream->Filter(x);
     recent.push_back(x);
   }
-  const double direct = (recent[recent.size() - 1] + recent[recent.size() - 2] +
-                         recent[recent.size() - 3]) / 3.0;
+  const double direct =
+      (recent[recent.size() - 1] + recent[recent.size() - 2] + recent[recent.size() - 3]) / 3.0;
   EXPECT_NEAR(last, direct, 1e-8);
 }
 
@@ -188,8 +189,7 @@ TEST(MovingAverageTest, InvalidParametersNameTheField) {
             "moving_average.window = 2: a centered window must be odd (2h + 1 samples)");
   EXPECT_EQ(MovingAverage(clip, {4, kTrailing, kPaper}).status().message(),
             "moving_average.window = 4: exceeds the clip's 3 frames");
-  EXPECT_EQ(TrailingMovingAverage::Create(0).status().code(),
-            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(TrailingMovingAverage::Create(0).status().code(), absl::StatusCode::kInvalidArgument);
 }
 
 }  // namespace

@@ -110,7 +110,8 @@ TEST_F(PaperClipTest, TextbookFiltersMatchNumpyOnThePapersClip) {
     EXPECT_NEAR(m.sm2_after, row.sm2, 1e-6);
   }
   const std::vector<std::pair<double, std::pair<double, double>>> kalman = {
-      {0.005, {120.503024, 3.430071}}, {0.01, {110.876937, 1.850265}},
+      {0.005, {120.503024, 3.430071}},
+      {0.01, {110.876937, 1.850265}},
       {0.02, {100.423223, 0.990799}}};
   for (const auto& [emea, expected] : kalman) {
     SCOPED_TRACE(::testing::Message() << "Emea " << emea);
@@ -141,8 +142,8 @@ TEST_F(PaperClipTest, PaperKalmanIsWithinTwoPercentOfPublishedSm1) {
 TEST_F(PaperClipTest, BSplineFollowsThePapersTrendAndFlagsTwentyFiveControlPoints) {
   // Tables 4-7, B-spline p = 3: SM1 and SM2 fall as m goes 200 -> 100 -> 50 -> 25, and
   // %SM1 = 49.45 % at 25 control points exceeds the 30 % rule of thumb (Section 3.2).
-  const ChannelMetrics m200 = CubicBSpline(200), m100 = CubicBSpline(100),
-                       m50 = CubicBSpline(50), m25 = CubicBSpline(25);
+  const ChannelMetrics m200 = CubicBSpline(200), m100 = CubicBSpline(100), m50 = CubicBSpline(50),
+                       m25 = CubicBSpline(25);
   EXPECT_GT(m200.sm1_after, m100.sm1_after);
   EXPECT_GT(m100.sm1_after, m50.sm1_after);
   EXPECT_GT(m50.sm1_after, m25.sm1_after);

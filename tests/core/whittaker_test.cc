@@ -387,7 +387,8 @@ TEST(WhittakerTest, ALineWithALongGapAtEitherEndIsContinuedAtAnyLambda) {
         const PenalizedSmooth out = Smooth(clip, Fixed(d, lambda));
         for (int64_t i = 0; i < n; ++i) {
           ASSERT_NEAR(out.output(i, 0), 0.5 * static_cast<double>(i), 1e-7)
-              << "d " << d << " lambda " << lambda << (at_end == 1 ? " end" : " start") << " frame " << i;
+              << "d " << d << " lambda " << lambda << (at_end == 1 ? " end" : " start") << " frame "
+              << i;
         }
         trace[at_end] = out.effective_dof[0];
       }

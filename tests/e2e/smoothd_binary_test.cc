@@ -28,9 +28,9 @@ namespace smoothd::e2e {
 namespace {
 
 using namespace std::chrono_literals;
+using google::protobuf::Struct;
 using grpc::health::v1::HealthCheckRequest;
 using grpc::health::v1::HealthCheckResponse;
-using google::protobuf::Struct;
 
 // Bounds on waits, far above what a healthy run takes (milliseconds): they only keep a broken
 // server from hanging the suite.
@@ -258,8 +258,8 @@ TEST_F(SmoothdBinaryTest, ServesCapabilitiesClipAndHealthAndLogsOneJsonLinePerRp
     grpc::Status status = stream->Finish();
     ASSERT_TRUE(status.ok()) << status.error_message();
     // Means of (1, 2), (1, 2, 4), (2, 4, 8), (4, 8, 16), (8, 16); "b" is constant.
-    const std::vector<double> expected = {1.5, 4242.25, 7.0 / 3, 4242.25, 14.0 / 3, 4242.25,
-                                          28.0 / 3, 4242.25, 12.0, 4242.25};
+    const std::vector<double> expected = {1.5,     4242.25,  7.0 / 3, 4242.25, 14.0 / 3,
+                                          4242.25, 28.0 / 3, 4242.25, 12.0,    4242.25};
     ASSERT_EQ(out.size(), expected.size());
     for (size_t i = 0; i < out.size(); ++i) EXPECT_NEAR(out[i], expected[i], 1e-12) << i;
     ASSERT_TRUE(summary.has_value());
@@ -268,10 +268,10 @@ TEST_F(SmoothdBinaryTest, ServesCapabilitiesClipAndHealthAndLogsOneJsonLinePerRp
     ASSERT_EQ(summary->results_size(), 2);
     const v1::ChannelMetrics& m = summary->results(0).metrics();
     EXPECT_EQ(summary->results(0).filter(), "moving_average");
-    EXPECT_DOUBLE_EQ(m.sm1_before(), 15.0);   // Eq. 9: 1 + 2 + 4 + 8.
-    EXPECT_DOUBLE_EQ(m.sm2_before(), 21.0);   // Eq. 11: 1^2 + 2^2 + 4^2.
-    EXPECT_DOUBLE_EQ(m.sm1_after(), 10.5);    // Monotonic output: 12 - 1.5.
-    EXPECT_DOUBLE_EQ(m.pct_sm1(), 30.0);      // Eq. 10: 100 (15 - 10.5) / 15.
+    EXPECT_DOUBLE_EQ(m.sm1_before(), 15.0);                      // Eq. 9: 1 + 2 + 4 + 8.
+    EXPECT_DOUBLE_EQ(m.sm2_before(), 21.0);                      // Eq. 11: 1^2 + 2^2 + 4^2.
+    EXPECT_DOUBLE_EQ(m.sm1_after(), 10.5);                       // Monotonic output: 12 - 1.5.
+    EXPECT_DOUBLE_EQ(m.pct_sm1(), 30.0);                         // Eq. 10: 100 (15 - 10.5) / 15.
     EXPECT_EQ(summary->results(1).metrics().sm1_before(), 0.0);  // A constant channel.
   }
 
@@ -368,7 +368,7 @@ TEST_F(SmoothdBinaryTest, SigtermDrainsAnOpenStreamThenExitsZero) {
   v1::StreamFilterResponse last;
   ASSERT_TRUE(stream->Read(&last));
   ASSERT_TRUE(last.has_summary()) << last.DebugString();
-  EXPECT_EQ(last.summary().frames(), 12);   // 6 requests of 2 frames.
+  EXPECT_EQ(last.summary().frames(), 12);  // 6 requests of 2 frames.
   EXPECT_EQ(last.summary().requests(), 6);
   ASSERT_EQ(last.summary().results_size(), 2);
   EXPECT_EQ(last.summary().results(0).name(), "root.RX");
@@ -447,7 +447,8 @@ TEST_F(SmoothdBinaryTest, AnOpenHealthWatchDoesNotHoldTheDrain) {
   }
   // 5 s: generous for an idle server, and far inside the drain timeout.
   EXPECT_EQ(server_->WaitForExit(5s), std::optional<int>(0))
-      << "still running 5 s after SIGTERM with only a health Watch open; stderr:\n" << Stderr();
+      << "still running 5 s after SIGTERM with only a health Watch open; stderr:\n"
+      << Stderr();
   watch_context.TryCancel();
   watch->Finish();
 }
@@ -487,7 +488,8 @@ TEST(SmoothdFlagsTest, HelpExitsZeroAndDocumentsEveryFlag) {
                            "--max_message_bytes", "--max_concurrent_streams", "--drain_timeout"}) {
     // absl's usage format: "--name (description); default: value;".
     EXPECT_NE(run.output.find(std::string(flag) + " ("), std::string::npos)
-        << flag << " is not documented in:\n" << run.output;
+        << flag << " is not documented in:\n"
+        << run.output;
   }
 }
 
@@ -506,7 +508,8 @@ TEST(SmoothdFlagsTest, BadFlagValuesExitNonZeroNamingTheFlag) {
     ASSERT_TRUE(run.exit_code.has_value()) << c.flag << ": did not exit; output:\n" << run.output;
     EXPECT_NE(*run.exit_code, 0) << c.flag;
     EXPECT_NE(run.output.find(c.message), std::string::npos)
-        << c.flag << ": expected \"" << c.message << "\" in:\n" << run.output;
+        << c.flag << ": expected \"" << c.message << "\" in:\n"
+        << run.output;
   }
 }
 

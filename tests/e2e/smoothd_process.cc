@@ -73,7 +73,8 @@ RunResult RunToCompletion(const std::string& binary, const std::vector<std::stri
   char buffer[4096];
   while (Clock::now() < deadline) {
     pollfd p{fds[0], POLLIN, 0};
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
     if (poll(&p, 1, static_cast<int>(std::max<int64_t>(1, left.count()))) <= 0) continue;
     const ssize_t n = read(fds[0], buffer, sizeof buffer);
     if (n <= 0) break;  // EOF: the child closed its output (it has exited).

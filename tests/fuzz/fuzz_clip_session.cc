@@ -49,9 +49,9 @@ void Run(const uint8_t* data, size_t size) {
       SMOOTHD_FUZZ_CHECK(f.first_frame() == next_frame,
                          absl::StrCat(f.first_frame(), " != ", next_frame));
       SMOOTHD_FUZZ_CHECK(f.frame_count() > 0, absl::StrCat(f.frame_count()));
-      SMOOTHD_FUZZ_CHECK(f.samples_size() == f.frame_count() * channels,
-                         absl::StrCat(f.samples_size(), " samples, ", f.frame_count(), " x ",
-                                      channels));
+      SMOOTHD_FUZZ_CHECK(
+          f.samples_size() == f.frame_count() * channels,
+          absl::StrCat(f.samples_size(), " samples, ", f.frame_count(), " x ", channels));
       SMOOTHD_FUZZ_CHECK(f.velocity_size() == 0 || f.velocity_size() == f.samples_size(), "");
       SMOOTHD_FUZZ_CHECK(f.acceleration_size() == 0 || f.acceleration_size() == f.samples_size(),
                          "");
@@ -65,9 +65,9 @@ void Run(const uint8_t* data, size_t size) {
       SMOOTHD_FUZZ_CHECK(summary.results_size() == channels, "");
       for (const v1::ChannelResult& r : summary.results()) {
         SMOOTHD_FUZZ_CHECK(!r.filter().empty(), r.name());
-        SMOOTHD_FUZZ_CHECK(r.metrics().valid_samples() >= 0 &&
-                               r.metrics().valid_samples() <= summary.frames(),
-                           r.name());
+        SMOOTHD_FUZZ_CHECK(
+            r.metrics().valid_samples() >= 0 && r.metrics().valid_samples() <= summary.frames(),
+            r.name());
       }
       summary_seen = true;
     }

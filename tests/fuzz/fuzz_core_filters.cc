@@ -1,8 +1,9 @@
 // The numerical core's filters beyond the paper on random parameters and data: ButterworthFiltFilt,
-// SavitzkyGolay, WhittakerSmooth, PSplineFit, FitBSplineAuto, FitBSplineRobust, OneEuroFilter(Clip),
-// ConstantVelocityKalman / ConstantVelocityFilterClip / RtsSmoothClip, and the angle unwrapping
-// (UnwrapDegrees, RewrapDegrees, AngleUnwrapper, TurnLog). Each must return a Status for any
-// input, and when it succeeds the result must keep the properties its header promises:
+// SavitzkyGolay, WhittakerSmooth, PSplineFit, FitBSplineAuto, FitBSplineRobust,
+// OneEuroFilter(Clip), ConstantVelocityKalman / ConstantVelocityFilterClip / RtsSmoothClip, and the
+// angle unwrapping (UnwrapDegrees, RewrapDegrees, AngleUnwrapper, TurnLog). Each must return a
+// Status for any input, and when it succeeds the result must keep the properties its header
+// promises:
 //   - the output has the clip's shape, per-channel reports one entry a channel;
 //   - on tame data (finite, |x| <= 1e100) the output is finite, gaps included, wherever the
 //     header says gaps are filled (Butterworth, Savitzky-Golay, Whittaker, P-spline, the B-spline
@@ -65,7 +66,8 @@ void Scrub(FuzzedDataProvider& in, Clip& clip) {
   for (size_t i = 0; i < clip.samples.size(); ++i) {
     double& x = clip.samples[i];
     if (std::isnan(x) || std::fabs(x) <= 1e100) continue;
-    x = scrub == 1 ? std::numeric_limits<double>::quiet_NaN() : 100.0 * std::sin(static_cast<double>(i));
+    x = scrub == 1 ? std::numeric_limits<double>::quiet_NaN()
+                   : 100.0 * std::sin(static_cast<double>(i));
   }
   clip.tame = true;
   clip.nan_free = true;
@@ -132,10 +134,11 @@ void CheckSplineChannel(const Clip& clip, int64_t c, const BSplineCurve& curve, 
   for (int64_t f = 0; f < clip.frames; ++f) {
     const double y = out(f, 0);
     SMOOTHD_FUZZ_CHECK(std::isfinite(y), absl::StrCat(where, "frame ", f, " channel ", c, ": ", y));
-    if (!clip.constant[static_cast<size_t>(c)] || (!Strict() && std::isnan(clip.at(f, c)))) continue;
-    SMOOTHD_FUZZ_CHECK(std::fabs(y - level) <= relative * std::max(1.0, std::fabs(level)),
-                       absl::StrCat(where, "constant ", level, ": frame ", f, " channel ", c,
-                                    " = ", y));
+    if (!clip.constant[static_cast<size_t>(c)] || (!Strict() && std::isnan(clip.at(f, c))))
+      continue;
+    SMOOTHD_FUZZ_CHECK(
+        std::fabs(y - level) <= relative * std::max(1.0, std::fabs(level)),
+        absl::StrCat(where, "constant ", level, ": frame ", f, " channel ", c, " = ", y));
   }
 }
 
@@ -155,8 +158,9 @@ void CheckLambdas(const Clip& clip, std::optional<double> given, const std::vect
       SMOOTHD_FUZZ_CHECK(l >= kMinLambda && l <= kMaxLambda,
                          absl::StrCat(where, "channel ", c, ": chosen lambda ", l));
     }
-    SMOOTHD_FUZZ_CHECK(!(score[static_cast<size_t>(c)] < 0),
-                       absl::StrCat(where, "channel ", c, ": score ", score[static_cast<size_t>(c)]));
+    SMOOTHD_FUZZ_CHECK(
+        !(score[static_cast<size_t>(c)] < 0),
+        absl::StrCat(where, "channel ", c, ": score ", score[static_cast<size_t>(c)]));
   }
 }
 
@@ -167,8 +171,9 @@ std::optional<double> MaybeLambda(FuzzedDataProvider& in) {
 
 LambdaCriterion Criterion(FuzzedDataProvider& in) {
   const int v = in.ConsumeIntegralInRange<int>(0, 8);
-  return v == 8 ? static_cast<LambdaCriterion>(7)  // An enum from the wire: refused.
-                : (v & 1) ? LambdaCriterion::kLeaveOneOut : LambdaCriterion::kGcv;
+  return v == 8    ? static_cast<LambdaCriterion>(7)  // An enum from the wire: refused.
+         : (v & 1) ? LambdaCriterion::kLeaveOneOut
+                   : LambdaCriterion::kGcv;
 }
 
 void FuzzButterworth(FuzzedDataProvider& in, const Clip& clip) {
@@ -179,17 +184,17 @@ void FuzzButterworth(FuzzedDataProvider& in, const Clip& clip) {
                         ValidateClipShape(1, 1, clip.frame_rate).ok();
   if (in_range) {
     const CutoffRange range = ButterworthCutoffRange(params.order, clip.frame_rate);
-    params.cutoff_hz = range.lowest_hz < range.highest_hz
-                           ? in.ConsumeFloatingPointInRange<double>(range.lowest_hz, range.highest_hz)
-                           : range.lowest_hz;
+    params.cutoff_hz = range.lowest_hz < range.highest_hz ? in.ConsumeFloatingPointInRange<double>(
+                                                                range.lowest_hz, range.highest_hz)
+                                                          : range.lowest_hz;
   } else if (in.ConsumeBool()) {
     params.cutoff_hz =
         Special(in, 0.0, clip.frame_rate > 0.0 && clip.frame_rate <= 1e4 ? clip.frame_rate : 1e4);
   }
   const absl::StatusOr<FrameMatrix> out = ButterworthFiltFilt(clip.view(), params);
   if (!out.ok()) return;
-  const std::string where = absl::StrCat("butterworth{order=", params.order, " cutoff=",
-                                         params.cutoff_hz, "} ", clip.Describe(), ": ");
+  const std::string where = absl::StrCat("butterworth{order=", params.order,
+                                         " cutoff=", params.cutoff_hz, "} ", clip.Describe(), ": ");
   SMOOTHD_FUZZ_CHECK(out->rows() == clip.frames && out->cols() == clip.channels, where);
   const absl::StatusOr<TransferFunction> tf =
       ButterworthLowPass(params.order, params.cutoff_hz, clip.frame_rate);
@@ -199,7 +204,8 @@ void FuzzButterworth(FuzzedDataProvider& in, const Clip& clip) {
   double sb = 0.0, sa = 0.0, scale = 0.0;
   for (double v : tf->b) sb += v, scale = std::max(scale, std::fabs(v));
   for (double v : tf->a) sa += v, scale = std::max(scale, std::fabs(v));
-  SMOOTHD_FUZZ_CHECK(std::fabs(sb - sa) <= 1e-9 * scale, absl::StrCat(where, "DC gain ", sb, " / ", sa));
+  SMOOTHD_FUZZ_CHECK(std::fabs(sb - sa) <= 1e-9 * scale,
+                     absl::StrCat(where, "DC gain ", sb, " / ", sa));
   for (int64_t c = 0; c < clip.channels; ++c) {
     const ChannelFacts facts = Facts(clip, c);
     for (int64_t f = 0; f < clip.frames; ++f) {
@@ -208,12 +214,13 @@ void FuzzButterworth(FuzzedDataProvider& in, const Clip& clip) {
         SMOOTHD_FUZZ_CHECK(SameSample(y, clip.at(f, c)), absl::StrCat(where, "1 frame: ", y));
       }
       if (!clip.tame) continue;
-      SMOOTHD_FUZZ_CHECK(std::isfinite(y), absl::StrCat(where, "frame ", f, " channel ", c, ": ", y));
+      SMOOTHD_FUZZ_CHECK(std::isfinite(y),
+                         absl::StrCat(where, "frame ", f, " channel ", c, ": ", y));
       // ~0.5 eps max|x| / c of rounding (butterworth.h), c >= 1e-6: 1e-10 max|x|.
       if (clip.constant[static_cast<size_t>(c)]) {
-        SMOOTHD_FUZZ_CHECK(std::fabs(y - facts.level) <= 1e-9 * std::max(1.0, std::fabs(facts.level)),
-                           absl::StrCat(where, "constant ", facts.level, ": frame ", f,
-                                        " channel ", c, " = ", y));
+        SMOOTHD_FUZZ_CHECK(
+            std::fabs(y - facts.level) <= 1e-9 * std::max(1.0, std::fabs(facts.level)),
+            absl::StrCat(where, "constant ", facts.level, ": frame ", f, " channel ", c, " = ", y));
       }
     }
   }
@@ -221,14 +228,15 @@ void FuzzButterworth(FuzzedDataProvider& in, const Clip& clip) {
 
 void FuzzSavitzkyGolay(FuzzedDataProvider& in, const Clip& clip) {
   SavitzkyGolayParams params;
-  params.window = in.ConsumeIntegralInRange<int>(-1, static_cast<int>(std::min<int64_t>(clip.frames, 61)) + 2);
+  params.window =
+      in.ConsumeIntegralInRange<int>(-1, static_cast<int>(std::min<int64_t>(clip.frames, 61)) + 2);
   params.polyorder = in.ConsumeIntegralInRange<int>(-1, SavitzkyGolayParams::kMaxPolyorder + 1);
   const int derivative = in.ConsumeIntegralInRange<int>(-1, std::max(0, params.polyorder) + 1);
   const absl::StatusOr<FrameMatrix> out = SavitzkyGolay(clip.view(), params, derivative);
   if (!out.ok()) return;
-  const std::string where = absl::StrCat("savgol{window=", params.window, " polyorder=",
-                                         params.polyorder, " derivative=", derivative, "} ",
-                                         clip.Describe(), ": ");
+  const std::string where =
+      absl::StrCat("savgol{window=", params.window, " polyorder=", params.polyorder,
+                   " derivative=", derivative, "} ", clip.Describe(), ": ");
   SMOOTHD_FUZZ_CHECK(out->rows() == clip.frames && out->cols() == clip.channels, where);
   // The largest sum |w| over the window positions bounds the rounding of each output (a dot
   // product of the weights, in units per second^derivative, with the window's samples).
@@ -255,7 +263,8 @@ void FuzzSavitzkyGolay(FuzzedDataProvider& in, const Clip& clip) {
     const double tol = 1e-12 * l1 * facts.max_abs + 1e-300;
     for (int64_t f = 0; f < clip.frames; ++f) {
       const double y = (*out)(f, c);
-      SMOOTHD_FUZZ_CHECK(std::isfinite(y), absl::StrCat(where, "frame ", f, " channel ", c, ": ", y));
+      SMOOTHD_FUZZ_CHECK(std::isfinite(y),
+                         absl::StrCat(where, "frame ", f, " channel ", c, ": ", y));
       if (!line) continue;
       const double expected = derivative == 0   ? facts.Line(f)
                               : derivative == 1 ? facts.b * clip.frame_rate
@@ -290,10 +299,12 @@ void FuzzWhittaker(FuzzedDataProvider& in, const Clip& clip) {
   params.criterion = Criterion(in);
   const absl::StatusOr<PenalizedSmooth> out = WhittakerSmooth(clip.view(), params);
   if (!out.ok()) return;
-  const std::string where = absl::StrCat(
-      "whittaker{d=", params.order, " lambda=", params.lambda ? absl::StrCat(*params.lambda) : "auto",
-      " ", CriterionName(params.criterion), "} ", clip.Describe(), ": ");
-  SMOOTHD_FUZZ_CHECK(out->output.rows() == clip.frames && out->output.cols() == clip.channels, where);
+  const std::string where =
+      absl::StrCat("whittaker{d=", params.order,
+                   " lambda=", params.lambda ? absl::StrCat(*params.lambda) : "auto", " ",
+                   CriterionName(params.criterion), "} ", clip.Describe(), ": ");
+  SMOOTHD_FUZZ_CHECK(out->output.rows() == clip.frames && out->output.cols() == clip.channels,
+                     where);
   CheckLambdas(clip, params.lambda, out->lambda, out->effective_dof, out->score, where);
   if (!clip.tame) return;
   for (int64_t c = 0; c < clip.channels; ++c) {
@@ -309,19 +320,21 @@ void FuzzWhittaker(FuzzedDataProvider& in, const Clip& clip) {
     const bool gaps = facts.valid < clip.frames;
     const double dof_tol = static_cast<double>(facts.valid) *
                            (1e-9 + 1e-16 * Conditioning(params.order, lambda, gaps));
-    SMOOTHD_FUZZ_CHECK(dof >= params.order - dof_tol && dof <= static_cast<double>(facts.valid) + dof_tol,
-                       absl::StrCat(where, "channel ", c, ": effective dof ", dof, " of ",
-                                    facts.valid, " valid samples at lambda ", lambda));
+    SMOOTHD_FUZZ_CHECK(
+        dof >= params.order - dof_tol && dof <= static_cast<double>(facts.valid) + dof_tol,
+        absl::StrCat(where, "channel ", c, ": effective dof ", dof, " of ", facts.valid,
+                     " valid samples at lambda ", lambda));
     const bool line = clip.constant[static_cast<size_t>(c)] || (facts.line && params.order >= 2);
     const double tol = PenalizedLineTolerance(facts, params.order, lambda, clip.frames, 1e-9);
     for (int64_t f = 0; f < clip.frames; ++f) {
       const double y = out->output(f, c);
-      SMOOTHD_FUZZ_CHECK(std::isfinite(y), absl::StrCat(where, "frame ", f, " channel ", c, ": ", y));
+      SMOOTHD_FUZZ_CHECK(std::isfinite(y),
+                         absl::StrCat(where, "frame ", f, " channel ", c, ": ", y));
       if (!line) continue;
-      SMOOTHD_FUZZ_CHECK(std::fabs(y - facts.Line(f)) <= tol,
-                         absl::StrCat(where, "line ", facts.a, " + ", facts.b, " f (lambda ",
-                                      lambda, "): frame ", f, " channel ", c, " = ", y,
-                                      ", off by ", y - facts.Line(f), " > ", tol));
+      SMOOTHD_FUZZ_CHECK(
+          std::fabs(y - facts.Line(f)) <= tol,
+          absl::StrCat(where, "line ", facts.a, " + ", facts.b, " f (lambda ", lambda, "): frame ",
+                       f, " channel ", c, " = ", y, ", off by ", y - facts.Line(f), " > ", tol));
     }
   }
 }
@@ -342,11 +355,12 @@ void FuzzPSpline(FuzzedDataProvider& in, const Clip& clip) {
       CriterionName(params.criterion), "} ", clip.Describe(), ": ");
   SMOOTHD_FUZZ_CHECK(out->curve.channels() == clip.channels, where);
   SMOOTHD_FUZZ_CHECK(out->curve.coefficients().rows() == out->control_points, where);
-  SMOOTHD_FUZZ_CHECK(out->control_points ==
-                         (params.control_points > 0
-                              ? params.control_points
-                              : DefaultPSplineControlPoints(params.degree, clip.frames, clip.frame_rate)),
-                     absl::StrCat(where, "m = ", out->control_points));
+  SMOOTHD_FUZZ_CHECK(
+      out->control_points ==
+          (params.control_points > 0
+               ? params.control_points
+               : DefaultPSplineControlPoints(params.degree, clip.frames, clip.frame_rate)),
+      absl::StrCat(where, "m = ", out->control_points));
   CheckLambdas(clip, params.lambda, out->lambda, out->effective_dof, out->score, where);
   const FrameMatrix y = out->curve.EvaluateFrames(0, clip.frames, clip.frame_rate);
   SMOOTHD_FUZZ_CHECK(y.rows() == clip.frames && y.cols() == clip.channels, where);
@@ -358,15 +372,16 @@ void FuzzPSpline(FuzzedDataProvider& in, const Clip& clip) {
     // reproduces lines (p >= 1); through gaps too, since the coefficients beyond the samples
     // left the system and the rest is solved by QR (a line was bent by 20 at d = 4 with 180
     // missing frames at the end, from the normal equations).
-    const bool line = clip.constant[static_cast<size_t>(c)] ||
-                      (facts.line && params.penalty_order >= 2);
+    const bool line =
+        clip.constant[static_cast<size_t>(c)] || (facts.line && params.penalty_order >= 2);
     // Of the samples, 1e-7 (degree 6: measured 1e-9), 1e-6 at degree 7, whose basis loses
     // more (fuzz_core_filters/pspline_degree7_line_gaps: 8.6e-8, a line with every 11th sample
     // missing, m = 23, d = 4).
     const double tol = PenalizedLineTolerance(facts, params.penalty_order, lambda, clip.frames,
                                               params.degree >= 7 ? 1e-6 : 1e-7);
     for (int64_t f = 0; f < clip.frames; ++f) {
-      SMOOTHD_FUZZ_CHECK(std::isfinite(y(f, c)), absl::StrCat(where, "frame ", f, " channel ", c, ": ", y(f, c)));
+      SMOOTHD_FUZZ_CHECK(std::isfinite(y(f, c)),
+                         absl::StrCat(where, "frame ", f, " channel ", c, ": ", y(f, c)));
       if (!line) continue;
       SMOOTHD_FUZZ_CHECK(std::fabs(y(f, c) - facts.Line(f)) <= tol,
                          absl::StrCat(where, "line ", facts.a, " + ", facts.b, " f (lambda ",
@@ -385,23 +400,25 @@ BSplineParams SplineBase(FuzzedDataProvider& in, const Clip& clip, bool with_m) 
 }
 
 std::string SplineWhere(const BSplineParams& p, const Clip& clip) {
-  return absl::StrCat("p=", p.degree, " m=", p.control_points, " gap_penalty=", p.gap_penalty,
-                      "} ", clip.Describe(), ": ");
+  return absl::StrCat("p=", p.degree, " m=", p.control_points, " gap_penalty=", p.gap_penalty, "} ",
+                      clip.Describe(), ": ");
 }
 
 void FuzzBSplineAuto(FuzzedDataProvider& in, const Clip& clip) {
   const BSplineParams base = SplineBase(in, clip, false);
   AutoControlPointsParams params;
   const int criterion = in.ConsumeIntegralInRange<int>(0, 8);
-  params.criterion = criterion == 8   ? static_cast<ControlPointCriterion>(5)
+  params.criterion = criterion == 8  ? static_cast<ControlPointCriterion>(5)
                      : criterion & 1 ? ControlPointCriterion::kSm1Band
                                      : ControlPointCriterion::kGcv;
   if (in.ConsumeBool()) {
     params.min_pct_sm1 = Special(in, -1.0, 60.0);
     params.max_pct_sm1 = Special(in, 0.0, 101.0);
   }
-  if (in.ConsumeBool()) params.min_control_points = in.ConsumeIntegralInRange<int64_t>(-1, clip.frames + 2);
-  if (in.ConsumeBool()) params.max_control_points = in.ConsumeIntegralInRange<int64_t>(-1, clip.frames + 2);
+  if (in.ConsumeBool())
+    params.min_control_points = in.ConsumeIntegralInRange<int64_t>(-1, clip.frames + 2);
+  if (in.ConsumeBool())
+    params.max_control_points = in.ConsumeIntegralInRange<int64_t>(-1, clip.frames + 2);
   const absl::StatusOr<AutoBSplineFit> fit = FitBSplineAuto(clip.view(), base, params);
   if (!fit.ok()) return;
   const std::string where = absl::StrCat(
@@ -418,21 +435,24 @@ void FuzzBSplineAuto(FuzzedDataProvider& in, const Clip& clip) {
     const ChannelFacts facts = Facts(clip, c);
     const std::string at = absl::StrCat(where, "channel ", c, " m=", ch.control_points, ": ");
     // The search range (bspline_auto.h): [lowest, highest], highest capped at the valid samples.
-    const int64_t lowest = params.min_control_points > 0 ? params.min_control_points : base.degree + 1;
+    const int64_t lowest =
+        params.min_control_points > 0 ? params.min_control_points : base.degree + 1;
     const int64_t highest = params.max_control_points > 0
                                 ? std::min(params.max_control_points, facts.valid)
                                 : std::max(lowest, facts.valid / 2);
     SMOOTHD_FUZZ_CHECK(ch.control_points >= lowest && ch.control_points <= highest,
                        absl::StrCat(at, "outside [", lowest, ", ", highest, "]"));
-    SMOOTHD_FUZZ_CHECK(ch.curve.channels() == 1 && ch.curve.coefficients().rows() == ch.control_points, at);
+    SMOOTHD_FUZZ_CHECK(
+        ch.curve.channels() == 1 && ch.curve.coefficients().rows() == ch.control_points, at);
     SMOOTHD_FUZZ_CHECK(ch.gaps == FindGaps(clip.view(), c), at + "gaps");
     SMOOTHD_FUZZ_CHECK(choice.candidates >= 1, at);
     if (params.criterion == ControlPointCriterion::kGcv) SMOOTHD_FUZZ_CHECK(!choice.in_band, at);
     // Where SM1 overflows (samples near DBL_MAX) %SM1 is NaN: never in the band (a finding
     // of this target, fixed; seed bspline_auto_nan_sm1_in_band).
     if (choice.in_band) {
-      SMOOTHD_FUZZ_CHECK(choice.pct_sm1 >= params.min_pct_sm1 && choice.pct_sm1 <= params.max_pct_sm1,
-                         absl::StrCat(at, "in band with %SM1 ", choice.pct_sm1));
+      SMOOTHD_FUZZ_CHECK(
+          choice.pct_sm1 >= params.min_pct_sm1 && choice.pct_sm1 <= params.max_pct_sm1,
+          absl::StrCat(at, "in band with %SM1 ", choice.pct_sm1));
     }
     if (clip.tame) {
       SMOOTHD_FUZZ_CHECK(std::isfinite(ch.residual_rms) && ch.residual_rms >= 0,
@@ -446,7 +466,9 @@ void FuzzBSplineRobust(FuzzedDataProvider& in, const Clip& clip) {
   const BSplineParams params = SplineBase(in, clip, true);
   RobustParams robust;
   const int loss = in.ConsumeIntegralInRange<int>(0, 8);
-  robust.loss = loss == 8 ? static_cast<RobustLoss>(9) : (loss & 1) ? RobustLoss::kTukey : RobustLoss::kHuber;
+  robust.loss = loss == 8    ? static_cast<RobustLoss>(9)
+                : (loss & 1) ? RobustLoss::kTukey
+                             : RobustLoss::kHuber;
   const int tuning = in.ConsumeIntegralInRange<int>(0, 3);
   if (tuning == 1) robust.tuning = Special(in, 0.1, 10.0);
   if (tuning == 2) robust.tuning = 1e250;  // No sample is ever down-weighted.
@@ -455,15 +477,16 @@ void FuzzBSplineRobust(FuzzedDataProvider& in, const Clip& clip) {
   const int iterations = in.ConsumeIntegralInRange<int>(0, 15);
   robust.max_iterations = iterations == 0   ? -1
                           : iterations == 1 ? RobustParams::kMaxIterations + 1
-                          : iterations == 2 && clip.frames <= 40 ? RobustParams::kMaxIterations
-                                                                 : in.ConsumeIntegralInRange<int>(1, 40);
+                          : iterations == 2 && clip.frames <= 40
+                              ? RobustParams::kMaxIterations
+                              : in.ConsumeIntegralInRange<int>(1, 40);
   if (in.ConsumeBool()) robust.tolerance = Special(in, 1e-12, 0.5);
   const absl::StatusOr<RobustBSplineFit> fit = FitBSplineRobust(clip.view(), params, robust);
   if (!fit.ok()) return;
-  const std::string where = absl::StrCat(
-      "bspline_robust{", robust.loss == RobustLoss::kHuber ? "huber" : "tukey", " c=", robust.tuning,
-      " iterations=", robust.max_iterations, " tolerance=", robust.tolerance, " ",
-      SplineWhere(params, clip));
+  const std::string where =
+      absl::StrCat("bspline_robust{", robust.loss == RobustLoss::kHuber ? "huber" : "tukey",
+                   " c=", robust.tuning, " iterations=", robust.max_iterations,
+                   " tolerance=", robust.tolerance, " ", SplineWhere(params, clip));
   SMOOTHD_FUZZ_CHECK(static_cast<int64_t>(fit->channels.size()) == clip.channels &&
                          static_cast<int64_t>(fit->robust.size()) == clip.channels,
                      where);
@@ -486,15 +509,17 @@ void FuzzBSplineRobust(FuzzedDataProvider& in, const Clip& clip) {
     SMOOTHD_FUZZ_CHECK(ch.gaps == FindGaps(clip.view(), c), at + "gaps");
     // Weighted solves: none when the least-squares start is already exact.
     const int stages = robust.loss == RobustLoss::kTukey ? 2 : 1;
-    SMOOTHD_FUZZ_CHECK(choice.iterations >= 0 && choice.iterations <= stages * robust.max_iterations, at);
+    SMOOTHD_FUZZ_CHECK(
+        choice.iterations >= 0 && choice.iterations <= stages * robust.max_iterations, at);
     SMOOTHD_FUZZ_CHECK(choice.outliers >= 0 && choice.outliers <= facts.valid, at);
     SMOOTHD_FUZZ_CHECK(!(choice.scale < 0), absl::StrCat(at, "scale ", choice.scale));
     if (never_down_weighted) {
       const FrameMatrix& a = plain->curve.coefficients();
       const FrameMatrix& b = ch.curve.coefficients();
       for (Eigen::Index i = 0; i < b.rows(); ++i) {
-        SMOOTHD_FUZZ_CHECK(SameSample(a(i, c), b(i, 0)),
-                           absl::StrCat(at, "coefficient ", i, ": ", b(i, 0), " != FitBSpline's ", a(i, c)));
+        SMOOTHD_FUZZ_CHECK(
+            SameSample(a(i, c), b(i, 0)),
+            absl::StrCat(at, "coefficient ", i, ": ", b(i, 0), " != FitBSpline's ", a(i, c)));
       }
     }
     if (clip.tame) {
@@ -519,8 +544,8 @@ void FuzzOneEuro(FuzzedDataProvider& in, const Clip& clip) {
   const bool own_times = in.ConsumeBool();  // Timestamps of the stream's own (else f / rate).
   const int64_t restore_at = in.ConsumeIntegralInRange<int64_t>(0, clip.frames);
   const absl::StatusOr<FrameMatrix> out = OneEuroFilterClip(clip.view(), params);
-  const std::string where = absl::StrCat("one_euro{min_cutoff=", params.min_cutoff, " beta=",
-                                         params.beta, " d_cutoff=", params.d_cutoff, "} ",
+  const std::string where = absl::StrCat("one_euro{min_cutoff=", params.min_cutoff,
+                                         " beta=", params.beta, " d_cutoff=", params.d_cutoff, "} ",
                                          own_times ? "own times " : "", clip.Describe(), ": ");
   if (!out.ok()) return;
   SMOOTHD_FUZZ_CHECK(out->rows() == clip.frames && out->cols() == clip.channels, where);
@@ -544,10 +569,11 @@ void FuzzOneEuro(FuzzedDataProvider& in, const Clip& clip) {
       range.Add(x);
       if (own_times) {
         const int step = in.ConsumeIntegralInRange<int>(0, 7);
-        t = step == 0 ? Special(in, -1.0, 1.0)
+        t = step == 0   ? Special(in, -1.0, 1.0)
             : step == 1 ? t  // The same time again, or back after a NaN one.
-            : step == 2 ? t + 1e-300
-                        : (std::isfinite(t) ? t : 0.0) + in.ConsumeFloatingPointInRange<double>(0.0, 0.1);
+            : step == 2
+                ? t + 1e-300
+                : (std::isfinite(t) ? t : 0.0) + in.ConsumeFloatingPointInRange<double>(0.0, 0.1);
         // A step t - t_prev that overflows to +Inf once set the frequency to 1 / Inf = 0,
         // which Restore refused (fixed; seed one_euro_time_step_overflow).
       } else {
@@ -556,8 +582,9 @@ void FuzzOneEuro(FuzzedDataProvider& in, const Clip& clip) {
       const double y = stream->Filter(x, t);
       if (restored) {
         const double r = restored->Filter(x, t);
-        SMOOTHD_FUZZ_CHECK(SameSample(r, y) && SameState(restored->state(), stream->state()),
-                           absl::StrCat(where, "restored at ", restore_at, ": frame ", f, ": ", r, " != ", y));
+        SMOOTHD_FUZZ_CHECK(
+            SameSample(r, y) && SameState(restored->state(), stream->state()),
+            absl::StrCat(where, "restored at ", restore_at, ": frame ", f, ": ", r, " != ", y));
       }
       if (!own_times) {
         SMOOTHD_FUZZ_CHECK(SameSample(y, (*out)(f, c)),
@@ -572,9 +599,10 @@ void FuzzOneEuro(FuzzedDataProvider& in, const Clip& clip) {
       SMOOTHD_FUZZ_CHECK(std::isnan(y) == (range.lo > range.hi),
                          absl::StrCat(where, "frame ", f, " channel ", c, ": ", y));
       if (!clip.tame || std::isnan(y)) continue;
-      SMOOTHD_FUZZ_CHECK(range.Holds(y, Tolerance(std::max(std::fabs(range.lo), std::fabs(range.hi)))),
-                         absl::StrCat(where, "frame ", f, " channel ", c, ": ", y, " outside [",
-                                      range.lo, ", ", range.hi, "]"));
+      SMOOTHD_FUZZ_CHECK(
+          range.Holds(y, Tolerance(std::max(std::fabs(range.lo), std::fabs(range.hi)))),
+          absl::StrCat(where, "frame ", f, " channel ", c, ": ", y, " outside [", range.lo, ", ",
+                       range.hi, "]"));
     }
   }
   // A state the filter refuses changes nothing.
@@ -591,7 +619,8 @@ void FuzzOneEuro(FuzzedDataProvider& in, const Clip& clip) {
 bool SameState(const ConstantVelocityKalman::State& a, const ConstantVelocityKalman::State& b) {
   return SameSample(a.position, b.position) && SameSample(a.velocity, b.velocity) &&
          SameSample(a.position_variance, b.position_variance) &&
-         SameSample(a.covariance, b.covariance) && SameSample(a.velocity_variance, b.velocity_variance) &&
+         SameSample(a.covariance, b.covariance) &&
+         SameSample(a.velocity_variance, b.velocity_variance) &&
          SameSample(a.frames_since_first, b.frames_since_first) && a.started == b.started &&
          a.velocity_known == b.velocity_known;
 }
@@ -615,7 +644,8 @@ void FuzzConstantVelocity(FuzzedDataProvider& in, const Clip& clip) {
   if (!out.ok()) return;
   const std::string where = CvWhere("constant_velocity", params, clip);
   SMOOTHD_FUZZ_CHECK(out->rows() == clip.frames && out->cols() == clip.channels, where);
-  absl::StatusOr<ConstantVelocityKalman> stream = ConstantVelocityKalman::Create(params, clip.frame_rate);
+  absl::StatusOr<ConstantVelocityKalman> stream =
+      ConstantVelocityKalman::Create(params, clip.frame_rate);
   SMOOTHD_FUZZ_CHECK(stream.ok(), where + stream.status().ToString());
   for (int64_t c = 0; c < clip.channels; ++c) {
     stream->Reset();
@@ -625,11 +655,13 @@ void FuzzConstantVelocity(FuzzedDataProvider& in, const Clip& clip) {
     double first = 0.0;
     for (int64_t f = 0; f < clip.frames; ++f) {
       if (f == restore_at) {
-        absl::StatusOr<ConstantVelocityKalman> other = ConstantVelocityKalman::Create(params, clip.frame_rate);
+        absl::StatusOr<ConstantVelocityKalman> other =
+            ConstantVelocityKalman::Create(params, clip.frame_rate);
         SMOOTHD_FUZZ_CHECK(other.ok(), where);
         const absl::Status s = other->Restore(stream->state());
         // A live filter's state is one the filter can be in (on tame data: overflow aside).
-        if (clip.tame) SMOOTHD_FUZZ_CHECK(s.ok(), absl::StrCat(where, "frame ", f, ": ", s.ToString()));
+        if (clip.tame)
+          SMOOTHD_FUZZ_CHECK(s.ok(), absl::StrCat(where, "frame ", f, ": ", s.ToString()));
         if (s.ok()) restored = *other;
       }
       const double x = clip.at(f, c);
@@ -637,8 +669,9 @@ void FuzzConstantVelocity(FuzzedDataProvider& in, const Clip& clip) {
       const double y = stream->Filter(x);
       if (restored) {
         const double r = restored->Filter(x);
-        SMOOTHD_FUZZ_CHECK(SameSample(r, y) && SameState(restored->state(), stream->state()),
-                           absl::StrCat(where, "restored at ", restore_at, ": frame ", f, ": ", r, " != ", y));
+        SMOOTHD_FUZZ_CHECK(
+            SameSample(r, y) && SameState(restored->state(), stream->state()),
+            absl::StrCat(where, "restored at ", restore_at, ": frame ", f, ": ", r, " != ", y));
       }
       SMOOTHD_FUZZ_CHECK(SameSample(y, (*out)(f, c)),
                          absl::StrCat(where, "frame ", f, " channel ", c, ": stream ", y,
@@ -657,9 +690,9 @@ void FuzzConstantVelocity(FuzzedDataProvider& in, const Clip& clip) {
                          absl::StrCat(where, "frame ", f, " channel ", c, ": ", y));
       // A constant is a line of the model, with no noise: the filtered mean stays on it.
       if (clip.constant[static_cast<size_t>(c)]) {
-        SMOOTHD_FUZZ_CHECK(std::fabs(y - facts.level) <= 1e-9 * std::max(1.0, std::fabs(facts.level)),
-                           absl::StrCat(where, "constant ", facts.level, ": frame ", f,
-                                        " channel ", c, " = ", y));
+        SMOOTHD_FUZZ_CHECK(
+            std::fabs(y - facts.level) <= 1e-9 * std::max(1.0, std::fabs(facts.level)),
+            absl::StrCat(where, "constant ", facts.level, ": frame ", f, " channel ", c, " = ", y));
       }
     }
   }
@@ -681,7 +714,8 @@ void FuzzRts(FuzzedDataProvider& in, const Clip& clip) {
   if (!out.ok()) return;
   const std::string where = CvWhere("rts", params, clip);
   SMOOTHD_FUZZ_CHECK(out->position.rows() == clip.frames && out->position.cols() == clip.channels &&
-                         out->velocity.rows() == clip.frames && out->velocity.cols() == clip.channels,
+                         out->velocity.rows() == clip.frames &&
+                         out->velocity.cols() == clip.channels,
                      where);
   if (!clip.tame) return;
   for (int64_t c = 0; c < clip.channels; ++c) {
@@ -689,16 +723,19 @@ void FuzzRts(FuzzedDataProvider& in, const Clip& clip) {
     // The natural cubic smoothing spline keeps a line (its penalty, g''^2, is zero there), and
     // a channel of one valid sample is that constant.
     const bool line = clip.constant[static_cast<size_t>(c)] || facts.line;
-    const double scale = std::max(1.0, facts.max_abs + std::fabs(facts.b) * static_cast<double>(clip.frames));
+    const double scale =
+        std::max(1.0, facts.max_abs + std::fabs(facts.b) * static_cast<double>(clip.frames));
     for (int64_t f = 0; f < clip.frames; ++f) {
       const double p = out->position(f, c), v = out->velocity(f, c);
-      SMOOTHD_FUZZ_CHECK(std::isfinite(p) && std::isfinite(v),
-                         absl::StrCat(where, "frame ", f, " channel ", c, ": ", p, ", ", v, " per s"));
+      SMOOTHD_FUZZ_CHECK(
+          std::isfinite(p) && std::isfinite(v),
+          absl::StrCat(where, "frame ", f, " channel ", c, ": ", p, ", ", v, " per s"));
       if (!line) continue;
-      SMOOTHD_FUZZ_CHECK(std::fabs(p - facts.Line(f)) <= 1e-9 * scale &&
-                             std::fabs(v - facts.b * clip.frame_rate) <= 1e-9 * scale * clip.frame_rate,
-                         absl::StrCat(where, "line ", facts.a, " + ", facts.b, " f: frame ", f,
-                                      " channel ", c, " = ", p, ", ", v, " per s"));
+      SMOOTHD_FUZZ_CHECK(
+          std::fabs(p - facts.Line(f)) <= 1e-9 * scale &&
+              std::fabs(v - facts.b * clip.frame_rate) <= 1e-9 * scale * clip.frame_rate,
+          absl::StrCat(where, "line ", facts.a, " + ", facts.b, " f: frame ", f, " channel ", c,
+                       " = ", p, ", ", v, " per s"));
     }
   }
 }
@@ -713,8 +750,9 @@ Convention ConventionOf(double lo, double hi) {
 }
 
 bool SameState(const AngleUnwrapper::State& a, const AngleUnwrapper::State& b) {
-  return a.started == b.started && SameSample(a.previous, b.previous) && SameSample(a.turns, b.turns) &&
-         SameSample(a.minimum, b.minimum) && SameSample(a.maximum, b.maximum);
+  return a.started == b.started && SameSample(a.previous, b.previous) &&
+         SameSample(a.turns, b.turns) && SameSample(a.minimum, b.minimum) &&
+         SameSample(a.maximum, b.maximum);
 }
 
 void FuzzAngles(FuzzedDataProvider& in, const Clip& clip) {
@@ -727,7 +765,7 @@ void FuzzAngles(FuzzedDataProvider& in, const Clip& clip) {
   std::vector<double> raw = clip.samples;
   for (double& x : raw) {
     if (!std::isfinite(x)) continue;
-    if (fold == 1) x = std::remainder(x, 360.0);         // [-180, 180]
+    if (fold == 1) x = std::remainder(x, 360.0);                       // [-180, 180]
     if (fold == 2) x = std::fmod(std::fmod(x, 360.0) + 360.0, 360.0);  // [0, 360]
   }
   const std::string where = absl::StrCat("angles{fold=", fold, "} ", clip.Describe(), ": ");
@@ -735,7 +773,9 @@ void FuzzAngles(FuzzedDataProvider& in, const Clip& clip) {
   for (int64_t c = 0; c < channels; ++c) UnwrapDegrees(unwrapped.data() + c, frames, stride);
 
   for (int64_t c = 0; c < channels; ++c) {
-    auto at = [&](const std::vector<double>& v, int64_t f) { return v[static_cast<size_t>(f * stride + c)]; };
+    auto at = [&](const std::vector<double>& v, int64_t f) {
+      return v[static_cast<size_t>(f * stride + c)];
+    };
     double lo = INFINITY, hi = -INFINITY, max_abs = 0.0;
     for (int64_t f = 0; f < frames; ++f) {
       const double x = at(raw, f);
@@ -752,16 +792,19 @@ void FuzzAngles(FuzzedDataProvider& in, const Clip& clip) {
     std::vector<double> smoothed(static_cast<size_t>(frames));
     for (int64_t f = 0; f < frames; ++f) {
       double y = at(unwrapped, f);
-      if (smoothing == 1 && in.remaining_bytes() > 0) y += in.ConsumeFloatingPointInRange<double>(-170.0, 170.0);
+      if (smoothing == 1 && in.remaining_bytes() > 0)
+        y += in.ConsumeFloatingPointInRange<double>(-170.0, 170.0);
       if (smoothing == 2 && in.remaining_bytes() > 0) y = Special(in, -1e3, 1e3);
       smoothed[static_cast<size_t>(f)] = y;
     }
     // RewrapDegrees in the clip's layout: on a copy with this channel smoothed.
     std::vector<double> strided = unwrapped;
-    for (int64_t f = 0; f < frames; ++f) strided[static_cast<size_t>(f * stride + c)] = smoothed[static_cast<size_t>(f)];
+    for (int64_t f = 0; f < frames; ++f)
+      strided[static_cast<size_t>(f * stride + c)] = smoothed[static_cast<size_t>(f)];
     RewrapDegrees(raw.data() + c, strided.data() + c, frames, stride);
     std::vector<double> rewrapped(static_cast<size_t>(frames));
-    for (int64_t f = 0; f < frames; ++f) rewrapped[static_cast<size_t>(f)] = strided[static_cast<size_t>(f * stride + c)];
+    for (int64_t f = 0; f < frames; ++f)
+      rewrapped[static_cast<size_t>(f)] = strided[static_cast<size_t>(f * stride + c)];
 
     AngleUnwrapper stream;
     std::optional<AngleUnwrapper> restored;
@@ -776,14 +819,16 @@ void FuzzAngles(FuzzedDataProvider& in, const Clip& clip) {
         if (s.ok()) restored = other;
       }
       const double x = at(raw, f), u = at(unwrapped, f), y = smoothed[static_cast<size_t>(f)];
-      const std::string here = absl::StrCat(where, "channel ", c, " frame ", f, " x=", x, " u=", u,
-                                            " y=", y, " rewrapped=", rewrapped[static_cast<size_t>(f)], ": ");
+      const std::string here =
+          absl::StrCat(where, "channel ", c, " frame ", f, " x=", x, " u=", u, " y=", y,
+                       " rewrapped=", rewrapped[static_cast<size_t>(f)], ": ");
       const double s = stream.Unwrap(x);
       SMOOTHD_FUZZ_CHECK(SameSample(s, u), here + absl::StrCat("AngleUnwrapper ", s));
       SMOOTHD_FUZZ_CHECK(SameSample(log.Unwrap(f, x), u), here + "TurnLog");
       if (restored) {
-        SMOOTHD_FUZZ_CHECK(SameSample(restored->Unwrap(x), s) && SameState(restored->state(), stream.state()),
-                           here + absl::StrCat("restored at ", restore_at));
+        SMOOTHD_FUZZ_CHECK(
+            SameSample(restored->Unwrap(x), s) && SameState(restored->state(), stream.state()),
+            here + absl::StrCat("restored at ", restore_at));
       }
       if (std::isnan(x)) SMOOTHD_FUZZ_CHECK(std::isnan(u), here);
       if (!std::isnan(x)) seen_lo = std::min(seen_lo, x), seen_hi = std::max(seen_hi, x);
@@ -791,7 +836,8 @@ void FuzzAngles(FuzzedDataProvider& in, const Clip& clip) {
       // The streaming rewrap is RewrapDegrees once a raw input has been seen and the inputs so far
       // give the whole channel's convention.
       if (seen_lo <= seen_hi && ConventionOf(seen_lo, seen_hi) == convention) {
-        SMOOTHD_FUZZ_CHECK(SameSample(stream.Rewrap(y), r), here + absl::StrCat("AngleUnwrapper ", stream.Rewrap(y)));
+        SMOOTHD_FUZZ_CHECK(SameSample(stream.Rewrap(y), r),
+                           here + absl::StrCat("AngleUnwrapper ", stream.Rewrap(y)));
       }
       if (std::isnan(y)) SMOOTHD_FUZZ_CHECK(std::isnan(r), here);  // NaN stays NaN.
       if (!tame || std::isnan(x)) continue;
@@ -800,7 +846,8 @@ void FuzzAngles(FuzzedDataProvider& in, const Clip& clip) {
       const double k = std::round((u - x) / 360.0);
       SMOOTHD_FUZZ_CHECK(u == (k == 0.0 ? x : x + 360.0 * k), here);
       if (!std::isnan(previous_u)) {
-        SMOOTHD_FUZZ_CHECK(std::fabs(u - previous_u) <= 180.0 + 4 * kEps * std::max(std::fabs(u), std::fabs(previous_u)),
+        SMOOTHD_FUZZ_CHECK(std::fabs(u - previous_u) <=
+                               180.0 + 4 * kEps * std::max(std::fabs(u), std::fabs(previous_u)),
                            here + absl::StrCat("step from ", previous_u));
       }
       previous_u = u;
@@ -826,14 +873,16 @@ void FuzzAngles(FuzzedDataProvider& in, const Clip& clip) {
     for (int64_t f = 0; f < frames; ++f) {
       const double y = smoothed[static_cast<size_t>(f)], r = rewrapped[static_cast<size_t>(f)];
       if (!std::isnan(at(unwrapped, f))) reference_u = at(unwrapped, f);
-      const std::string here = absl::StrCat(where, "channel ", c, " frame ", f, " y=", y, " rewrapped=", r, ": ");
+      const std::string here =
+          absl::StrCat(where, "channel ", c, " frame ", f, " y=", y, " rewrapped=", r, ": ");
       if (!std::isfinite(y) || !(std::fabs(y) <= 1e12)) continue;
       const double turns = (r - y) / 360.0;
       SMOOTHD_FUZZ_CHECK(std::fabs(turns - std::round(turns)) <= 1e-9, here + "not congruent");
       if (convention == Convention::kSigned) SMOOTHD_FUZZ_CHECK(r >= -180.0 && r <= 180.0, here);
       if (convention == Convention::kUnsigned) SMOOTHD_FUZZ_CHECK(r >= 0.0 && r <= 360.0, here);
       if (std::fabs(y - reference_u) <= 179.0) {
-        SMOOTHD_FUZZ_CHECK(SameSample(log.Rewrap(f, y), r), here + absl::StrCat("TurnLog ", log.Rewrap(f, y)));
+        SMOOTHD_FUZZ_CHECK(SameSample(log.Rewrap(f, y), r),
+                           here + absl::StrCat("TurnLog ", log.Rewrap(f, y)));
       }
     }
   }
@@ -847,7 +896,8 @@ void FuzzAngles(FuzzedDataProvider& in, const Clip& clip) {
   bad.minimum = Special(in, -400.0, 400.0);
   bad.maximum = Special(in, -400.0, 400.0);
   const AngleUnwrapper::State before = probe.state();
-  if (!probe.Restore(bad).ok()) SMOOTHD_FUZZ_CHECK(SameState(before, probe.state()), where + "refused Restore");
+  if (!probe.Restore(bad).ok())
+    SMOOTHD_FUZZ_CHECK(SameState(before, probe.state()), where + "refused Restore");
 }
 
 }  // namespace
@@ -859,16 +909,36 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   smoothd::fuzz::Clip clip = smoothd::fuzz::MakeClip(in);
   smoothd::fuzz::Scrub(in, clip);
   switch (which) {
-    case 0: smoothd::fuzz::FuzzButterworth(in, clip); break;
-    case 1: smoothd::fuzz::FuzzSavitzkyGolay(in, clip); break;
-    case 2: smoothd::fuzz::FuzzWhittaker(in, clip); break;
-    case 3: smoothd::fuzz::FuzzPSpline(in, clip); break;
-    case 4: smoothd::fuzz::FuzzBSplineAuto(in, clip); break;
-    case 5: smoothd::fuzz::FuzzBSplineRobust(in, clip); break;
-    case 6: smoothd::fuzz::FuzzOneEuro(in, clip); break;
-    case 7: smoothd::fuzz::FuzzConstantVelocity(in, clip); break;
-    case 8: smoothd::fuzz::FuzzRts(in, clip); break;
-    default: smoothd::fuzz::FuzzAngles(in, clip); break;
+    case 0:
+      smoothd::fuzz::FuzzButterworth(in, clip);
+      break;
+    case 1:
+      smoothd::fuzz::FuzzSavitzkyGolay(in, clip);
+      break;
+    case 2:
+      smoothd::fuzz::FuzzWhittaker(in, clip);
+      break;
+    case 3:
+      smoothd::fuzz::FuzzPSpline(in, clip);
+      break;
+    case 4:
+      smoothd::fuzz::FuzzBSplineAuto(in, clip);
+      break;
+    case 5:
+      smoothd::fuzz::FuzzBSplineRobust(in, clip);
+      break;
+    case 6:
+      smoothd::fuzz::FuzzOneEuro(in, clip);
+      break;
+    case 7:
+      smoothd::fuzz::FuzzConstantVelocity(in, clip);
+      break;
+    case 8:
+      smoothd::fuzz::FuzzRts(in, clip);
+      break;
+    default:
+      smoothd::fuzz::FuzzAngles(in, clip);
+      break;
   }
   return 0;
 }

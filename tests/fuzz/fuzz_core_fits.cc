@@ -35,10 +35,9 @@
 namespace smoothd::fuzz {
 namespace {
 
-
 void CheckMetrics(const Clip& clip, const FrameMatrix& out) {
-  const ClipView after{absl::MakeConstSpan(out.data(), static_cast<size_t>(out.size())),
-                       out.rows(), out.cols(), clip.frame_rate};
+  const ClipView after{absl::MakeConstSpan(out.data(), static_cast<size_t>(out.size())), out.rows(),
+                       out.cols(), clip.frame_rate};
   const absl::StatusOr<std::vector<ChannelMetrics>> m = ComputeMetrics(clip.view(), after);
   SMOOTHD_FUZZ_CHECK(m.ok(), m.status().ToString());
   SMOOTHD_FUZZ_CHECK(static_cast<int64_t>(m->size()) == clip.channels, "");
@@ -69,9 +68,11 @@ void FuzzBSpline(FuzzedDataProvider& in, const Clip& clip) {
     int64_t f = 0;
     absl::Status s;
     while (f < clip.frames && s.ok()) {
-      const int64_t k = std::min<int64_t>(clip.frames - f, in.ConsumeIntegralInRange<int64_t>(0, 64));
-      s = acc->AddFrames(absl::MakeConstSpan(clip.samples).subspan(
-          static_cast<size_t>(f * clip.channels), static_cast<size_t>(k * clip.channels)));
+      const int64_t k =
+          std::min<int64_t>(clip.frames - f, in.ConsumeIntegralInRange<int64_t>(0, 64));
+      s = acc->AddFrames(absl::MakeConstSpan(clip.samples)
+                             .subspan(static_cast<size_t>(f * clip.channels),
+                                      static_cast<size_t>(k * clip.channels)));
       f += k;
       if (k == 0 && in.remaining_bytes() == 0) break;
     }
@@ -79,9 +80,9 @@ void FuzzBSpline(FuzzedDataProvider& in, const Clip& clip) {
   }
   if (!fit.ok()) return;
 
-  std::string where = absl::StrCat("bspline{p=", params.degree, " m=", params.control_points,
-                                   " gap_penalty=", params.gap_penalty, "} ", clip.Describe(),
-                                   ": regularized");
+  std::string where =
+      absl::StrCat("bspline{p=", params.degree, " m=", params.control_points,
+                   " gap_penalty=", params.gap_penalty, "} ", clip.Describe(), ": regularized");
   for (bool r : fit->regularized) absl::StrAppend(&where, " ", r);
   absl::StrAppend(&where, ", gaps");
   for (const auto& g : fit->gaps) {
@@ -99,9 +100,9 @@ void FuzzBSpline(FuzzedDataProvider& in, const Clip& clip) {
     const FrameMatrix& b = chunked->curve.coefficients();
     SMOOTHD_FUZZ_CHECK(a.rows() == b.rows() && a.cols() == b.cols(), "");
     for (Eigen::Index i = 0; i < a.size(); ++i) {
-      SMOOTHD_FUZZ_CHECK(SameSample(a.data()[i], b.data()[i]),
-                         absl::StrCat("chunked coefficient ", i, ": ", b.data()[i], " != ",
-                                      a.data()[i]));
+      SMOOTHD_FUZZ_CHECK(
+          SameSample(a.data()[i], b.data()[i]),
+          absl::StrCat("chunked coefficient ", i, ": ", b.data()[i], " != ", a.data()[i]));
     }
     SMOOTHD_FUZZ_CHECK(chunked->gaps == fit->gaps, "chunked gaps");
   }
@@ -124,7 +125,8 @@ void FuzzBSpline(FuzzedDataProvider& in, const Clip& clip) {
       for (int64_t f = 0; f < clip.frames; ++f) {
         const double y = out(f, c);
         if (derivative == 0) {
-          SMOOTHD_FUZZ_CHECK(std::isfinite(y), absl::StrCat(where, "frame ", f, " channel ", c, ": ", y));
+          SMOOTHD_FUZZ_CHECK(std::isfinite(y),
+                             absl::StrCat(where, "frame ", f, " channel ", c, ": ", y));
         }
         // A gap penalty far below the default (ValidateBSplineParams accepts any > 0) leaves
         // a gap's system as ill-conditioned as without it: checked only when strict (docs/
@@ -148,8 +150,9 @@ void FuzzBSpline(FuzzedDataProvider& in, const Clip& clip) {
         // Known finding: near-singular fits that pass the pivot test unpenalized lose more
         // (4e-4 relative with one missing first frame, degree 5, m = 231 of 342 frames), so
         // without SMOOTHD_FUZZ_STRICT the bound is 1e-2: it still catches a wrong curve.
-        const double relative = !Strict() ? 1e-2
-                                : fit->regularized[static_cast<size_t>(c)] ? 1e-3 : 1e-6;
+        const double relative = !Strict()                                  ? 1e-2
+                                : fit->regularized[static_cast<size_t>(c)] ? 1e-3
+                                                                           : 1e-6;
         const double tol = relative * std::max(1.0, std::fabs(level)) *
                            std::pow(std::max(1.0, clip.frame_rate), derivative);
         SMOOTHD_FUZZ_CHECK(std::fabs(y - expected) <= tol,
@@ -185,9 +188,10 @@ void FuzzMovingAverage(FuzzedDataProvider& in, const Clip& clip) {
       if (!clip.tame) continue;
       if (clip.nan_free) SMOOTHD_FUZZ_CHECK(!std::isnan(y), absl::StrCat("frame ", f));
       if (std::isnan(y)) continue;
-      SMOOTHD_FUZZ_CHECK(range.Holds(y, Tolerance(std::max(std::fabs(range.lo), std::fabs(range.hi)))),
-                         absl::StrCat("frame ", f, " channel ", c, ": ", y, " outside [",
-                                      range.lo, ", ", range.hi, "]"));
+      SMOOTHD_FUZZ_CHECK(
+          range.Holds(y, Tolerance(std::max(std::fabs(range.lo), std::fabs(range.hi)))),
+          absl::StrCat("frame ", f, " channel ", c, ": ", y, " outside [", range.lo, ", ", range.hi,
+                       "]"));
     }
   }
   if (clip.tame) CheckMetrics(clip, *out);
@@ -204,21 +208,23 @@ void FuzzKalman(FuzzedDataProvider& in, const Clip& clip) {
   const absl::StatusOr<FrameMatrix> out = KalmanFilterClip(clip.view(), params);
   if (!out.ok()) return;
   const std::string where = absl::StrCat(
-      "kalman{Emea=", params.measurement_error,
-      " Eest0=", params.initial_estimate_error.has_value() ? absl::StrCat(*params.initial_estimate_error) : "unset",
-      " q=", params.process_noise, " qa=", params.adaptive_process_noise,
-      " est0=", params.initial_estimate.has_value() ? absl::StrCat(*params.initial_estimate) : "unset",
-      params.convention == KalmanConvention::kPaper ? " paper" : " textbook", "} ", clip.Describe(), ": ");
+      "kalman{Emea=", params.measurement_error, " Eest0=",
+      params.initial_estimate_error.has_value() ? absl::StrCat(*params.initial_estimate_error)
+                                                : "unset",
+      " q=", params.process_noise, " qa=", params.adaptive_process_noise, " est0=",
+      params.initial_estimate.has_value() ? absl::StrCat(*params.initial_estimate) : "unset",
+      params.convention == KalmanConvention::kPaper ? " paper" : " textbook", "} ", clip.Describe(),
+      ": ");
   SMOOTHD_FUZZ_CHECK(out->rows() == clip.frames && out->cols() == clip.channels, "");
   // Parameters up to 1e100 keep Eest (Eq. 8) far from overflow over this many frames. Larger
   // ones, which ValidateKalmanParams accepts, can overflow it to +Inf and turn the gain (Eq. 6)
   // into Inf / Inf = NaN; that is checked only with SMOOTHD_FUZZ_STRICT=1 (docs/fuzzing.md,
   // "Known findings").
   const bool tame_params =
-      Strict() || (params.measurement_error <= 1e100 && params.process_noise <= 1e100 &&
-                   params.adaptive_process_noise <= 1e100 &&
-                   params.EffectiveInitialEstimateError() <= 1e100 &&
-                   std::fabs(params.initial_estimate.value_or(0.0)) <= 1e100);
+      Strict() ||
+      (params.measurement_error <= 1e100 && params.process_noise <= 1e100 &&
+       params.adaptive_process_noise <= 1e100 && params.EffectiveInitialEstimateError() <= 1e100 &&
+       std::fabs(params.initial_estimate.value_or(0.0)) <= 1e100);
   for (int64_t c = 0; c < clip.channels; ++c) {
     absl::StatusOr<ScalarKalman> stream = ScalarKalman::Create(params);
     SMOOTHD_FUZZ_CHECK(stream.ok(), stream.status().ToString());
@@ -256,9 +262,15 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const int which = in.ConsumeIntegralInRange<int>(0, 2);
   const smoothd::fuzz::Clip clip = smoothd::fuzz::MakeClip(in);
   switch (which) {
-    case 0: smoothd::fuzz::FuzzBSpline(in, clip); break;
-    case 1: smoothd::fuzz::FuzzMovingAverage(in, clip); break;
-    default: smoothd::fuzz::FuzzKalman(in, clip); break;
+    case 0:
+      smoothd::fuzz::FuzzBSpline(in, clip);
+      break;
+    case 1:
+      smoothd::fuzz::FuzzMovingAverage(in, clip);
+      break;
+    default:
+      smoothd::fuzz::FuzzKalman(in, clip);
+      break;
   }
   return 0;
 }

@@ -39,8 +39,8 @@ inline bool Strict() {
   std::fprintf(stderr, "%s:%d: invariant failed: %s\n", file, line, what.c_str());
   std::abort();
 }
-#define SMOOTHD_FUZZ_CHECK(cond, what)                                              \
-  do {                                                                              \
+#define SMOOTHD_FUZZ_CHECK(cond, what)                                                        \
+  do {                                                                                        \
     if (!(cond)) ::smoothd::fuzz::Fail(__FILE__, __LINE__, std::string(#cond ": ") + (what)); \
   } while (0)
 
@@ -88,9 +88,7 @@ inline void WriteFile(const std::string& path, absl::string_view text) {
 }
 
 // Equal as samples: the same double, or both NaN (a missing sample).
-inline bool SameSample(double a, double b) {
-  return (std::isnan(a) && std::isnan(b)) || a == b;
-}
+inline bool SameSample(double a, double b) { return (std::isnan(a) && std::isnan(b)) || a == b; }
 
 // The core targets' inputs, drawn from the fuzzer's bytes (fuzz_core_fits, fuzz_core_filters).
 // The byte consumption is part of the committed seeds' meaning: changing it changes what every
@@ -103,17 +101,28 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // A value that is often one of the awkward ones.
 inline double Special(FuzzedDataProvider& in, double lo, double hi) {
   switch (in.ConsumeIntegralInRange<int>(0, 15)) {
-    case 0: return kNaN;
-    case 1: return kInf;
-    case 2: return -kInf;
-    case 3: return std::numeric_limits<double>::max();
-    case 4: return -std::numeric_limits<double>::max();
-    case 5: return std::numeric_limits<double>::denorm_min();
-    case 6: return 0.0;
-    case 7: return -0.0;
-    case 8: return 1e-300;
-    case 9: return 1e300;
-    default: return in.ConsumeFloatingPointInRange<double>(lo, hi);
+    case 0:
+      return kNaN;
+    case 1:
+      return kInf;
+    case 2:
+      return -kInf;
+    case 3:
+      return std::numeric_limits<double>::max();
+    case 4:
+      return -std::numeric_limits<double>::max();
+    case 5:
+      return std::numeric_limits<double>::denorm_min();
+    case 6:
+      return 0.0;
+    case 7:
+      return -0.0;
+    case 8:
+      return 1e-300;
+    case 9:
+      return 1e300;
+    default:
+      return in.ConsumeFloatingPointInRange<double>(lo, hi);
   }
 }
 
@@ -126,12 +135,13 @@ struct Clip {
   int64_t frames = 0, channels = 0;
   double frame_rate = 120.0;
   std::vector<double> samples;
-  bool tame = true;      // Every sample NaN or finite with |x| <= 1e100.
+  bool tame = true;  // Every sample NaN or finite with |x| <= 1e100.
   bool nan_free = true;
   std::vector<bool> constant;  // Per channel: every valid sample equal (and at least one).
   std::string Describe() const {
     std::string out = absl::StrCat(frames, "x", channels, " at ", frame_rate, " Hz [");
-    for (size_t i = 0; i < samples.size() && i < 48; ++i) absl::StrAppend(&out, i ? " " : "", samples[i]);
+    for (size_t i = 0; i < samples.size() && i < 48; ++i)
+      absl::StrAppend(&out, i ? " " : "", samples[i]);
     return absl::StrCat(out, samples.size() > 48 ? " ...]" : "]");
   }
   ClipView view() const { return ClipView{samples, frames, channels, frame_rate}; }
@@ -148,8 +158,10 @@ inline void FindConstantChannels(Clip& clip) {
     for (int64_t f = 0; f < clip.frames; ++f) {
       const double v = clip.at(f, c);
       if (std::isnan(v)) continue;
-      if (std::isnan(first)) first = v;
-      else if (v != first) same = false;
+      if (std::isnan(first))
+        first = v;
+      else if (v != first)
+        same = false;
     }
     clip.constant[static_cast<size_t>(c)] = same && !std::isnan(first);
   }
@@ -167,23 +179,32 @@ inline Clip MakeClip(FuzzedDataProvider& in) {
   const int mode = in.ConsumeIntegralInRange<int>(0, 3);  // 0-1 random, 2 constant, 3 ramps.
   const double level = Special(in, -1e6, 1e6);
   const int nan_every = in.ConsumeIntegralInRange<int>(0, 8);  // 0: no NaN from the mode.
-  const int gap_at = in.ConsumeIntegralInRange<int>(0, 400), gap_len = in.ConsumeIntegralInRange<int>(0, 200);
+  const int gap_at = in.ConsumeIntegralInRange<int>(0, 400),
+            gap_len = in.ConsumeIntegralInRange<int>(0, 200);
   clip.samples.resize(static_cast<size_t>(count));
   for (int64_t i = 0; i < count; ++i) {
     const int64_t f = clip.channels > 0 ? i / clip.channels : i;
     double v;
     switch (mode) {
-      case 2: v = level; break;
-      case 3: v = level + static_cast<double>(f) * 0.5; break;
-      default: v = in.remaining_bytes() > 0 ? Special(in, -1e3, 1e3) : 0.0; break;
+      case 2:
+        v = level;
+        break;
+      case 3:
+        v = level + static_cast<double>(f) * 0.5;
+        break;
+      default:
+        v = in.remaining_bytes() > 0 ? Special(in, -1e3, 1e3) : 0.0;
+        break;
     }
     if (nan_every > 0 && (i % (nan_every + 3)) == 0) v = kNaN;
     if (f >= gap_at && f < gap_at + gap_len) v = kNaN;
     clip.samples[static_cast<size_t>(i)] = v;
   }
   for (double v : clip.samples) {
-    if (std::isnan(v)) clip.nan_free = false;
-    else if (!(std::fabs(v) <= 1e100)) clip.tame = false;
+    if (std::isnan(v))
+      clip.nan_free = false;
+    else if (!(std::fabs(v) <= 1e100))
+      clip.tame = false;
   }
   FindConstantChannels(clip);
   return clip;

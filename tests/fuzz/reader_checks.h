@@ -18,9 +18,9 @@ namespace smoothd::fuzz {
 
 inline void CheckShape(const client::MocapClip& clip, bool missing_allowed) {
   SMOOTHD_FUZZ_CHECK(clip.frames >= 0, "");
-  SMOOTHD_FUZZ_CHECK(clip.samples.size() == static_cast<size_t>(clip.frames) * clip.channels.size(),
-                     absl::StrCat(clip.samples.size(), " samples, ", clip.frames, " x ",
-                                  clip.channels.size()));
+  SMOOTHD_FUZZ_CHECK(
+      clip.samples.size() == static_cast<size_t>(clip.frames) * clip.channels.size(),
+      absl::StrCat(clip.samples.size(), " samples, ", clip.frames, " x ", clip.channels.size()));
   SMOOTHD_FUZZ_CHECK(std::isfinite(clip.frame_rate) && clip.frame_rate > 0,
                      absl::StrCat("frame rate ", clip.frame_rate));
   SMOOTHD_FUZZ_CHECK(clip.layout != nullptr, "a clip read from a file keeps its layout");
@@ -53,17 +53,19 @@ inline void CheckRoundTrip(const client::MocapClip& clip, const std::string& pat
   SMOOTHD_FUZZ_CHECK(again->channels.size() == clip.channels.size(),
                      absl::StrCat(again->channels.size(), " != ", clip.channels.size()));
   for (size_t c = 0; c < clip.channels.size(); ++c) {
-    SMOOTHD_FUZZ_CHECK(again->channels[c].name == clip.channels[c].name,
-                       absl::StrCat("\"", again->channels[c].name, "\" != \"",
-                                    clip.channels[c].name, "\""));
+    SMOOTHD_FUZZ_CHECK(
+        again->channels[c].name == clip.channels[c].name,
+        absl::StrCat("\"", again->channels[c].name, "\" != \"", clip.channels[c].name, "\""));
     SMOOTHD_FUZZ_CHECK(again->channels[c].kind == clip.channels[c].kind, clip.channels[c].name);
   }
-  SMOOTHD_FUZZ_CHECK(again->frames == clip.frames, absl::StrCat(again->frames, " != ", clip.frames));
+  SMOOTHD_FUZZ_CHECK(again->frames == clip.frames,
+                     absl::StrCat(again->frames, " != ", clip.frames));
   SMOOTHD_FUZZ_CHECK(again->frame_rate == clip.frame_rate,
                      absl::StrCat(again->frame_rate, " != ", clip.frame_rate));
   for (size_t i = 0; i < clip.samples.size(); ++i) {
-    SMOOTHD_FUZZ_CHECK(SameSample(again->samples[i], clip.samples[i]),
-                       absl::StrCat("sample ", i, ": ", again->samples[i], " != ", clip.samples[i]));
+    SMOOTHD_FUZZ_CHECK(
+        SameSample(again->samples[i], clip.samples[i]),
+        absl::StrCat("sample ", i, ": ", again->samples[i], " != ", clip.samples[i]));
   }
   std::remove(path.c_str());
 }

@@ -101,28 +101,34 @@ std::vector<BadCase> Cases() {
   kalman.mutable_kalman();
 
   clip("ClipFrameRateZero", kInvalid, {HeaderRequest(Header(3, 0.0)), Chunk(30)});
-  clip("ClipNoFilter", kInvalid, {[] {
-         v1::ClipHeader h = Header(3);
-         h.clear_filter();
-         return HeaderRequest(h);
-       }(), Chunk(30)});
+  clip("ClipNoFilter", kInvalid,
+       {[] {
+          v1::ClipHeader h = Header(3);
+          h.clear_filter();
+          return HeaderRequest(h);
+        }(),
+        Chunk(30)});
   clip("ClipSamplesNotWholeFrames", kInvalid, {HeaderRequest(Header(3)), Chunk(30), Chunk(7)});
   clip("ClipFrameRateNaN", kInvalid, {HeaderRequest(Header(3, NAN)), Chunk(30)});
-  clip("ClipKalmanMeasurementErrorNaN", kInvalid, {[] {
-         v1::ClipHeader h = Header(3);
-         h.mutable_filter()->mutable_kalman()->set_measurement_error(NAN);
-         return HeaderRequest(h);
-       }(), Chunk(30)});
+  clip("ClipKalmanMeasurementErrorNaN", kInvalid,
+       {[] {
+          v1::ClipHeader h = Header(3);
+          h.mutable_filter()->mutable_kalman()->set_measurement_error(NAN);
+          return HeaderRequest(h);
+        }(),
+        Chunk(30)});
   clip("ClipInfSample", kInvalid, {HeaderRequest(Header(3)), Chunk(30), Chunk(3, INFINITY)});
   clip("ClipAllNaNChannels", kInvalid, {HeaderRequest(Header(3)), Chunk(30, NAN)});
-  clip("ClipUnknownChannelInOverride", kInvalid, {[] {
-         v1::ClipHeader h = Header(3);
-         v1::ChannelOverride* o = h.add_overrides();
-         o->add_channels("c1");
-         o->add_channels("nope");
-         o->mutable_filter()->mutable_none();
-         return HeaderRequest(h);
-       }(), Chunk(30)});
+  clip("ClipUnknownChannelInOverride", kInvalid,
+       {[] {
+          v1::ClipHeader h = Header(3);
+          v1::ChannelOverride* o = h.add_overrides();
+          o->add_channels("c1");
+          o->add_channels("nope");
+          o->mutable_filter()->mutable_none();
+          return HeaderRequest(h);
+        }(),
+        Chunk(30)});
   clip("ClipFramesBeforeHeader", kOrder, {Chunk(30), HeaderRequest(Header(3))});
   clip("ClipTooManyChannels", kLimit, {HeaderRequest(Header(kMaxChannels + 1)), Chunk(300)});
   clip("ClipDeclaredFramesOverLimit", kLimit, {[] {
@@ -136,20 +142,23 @@ std::vector<BadCase> Cases() {
     for (int i = 0; i < 7; ++i) r.push_back(Chunk(30'000));
     clip("ClipSentSamplesOverLimit", kLimit, std::move(r));
   }
-  clip("ClipMessageOverLimit", kLimit,
-       {HeaderRequest(Header(3)), Chunk(kMaxMessageBytes / 8 + 3)});
-  stream("StreamSamplesNotWholeFrames", kInvalid, {Config(3, kalman), StreamFrames(3),
-                                                   StreamFrames(4)});
-  stream("StreamBSpline", kInvalid, {[] {
-           v1::FilterSpec b;
-           b.mutable_bspline()->set_control_points(10);
-           return Config(3, b);
-         }(), StreamFrames(3)});
-  stream("StreamProcessNoiseNaN", kInvalid, {[] {
-           v1::FilterSpec k;
-           k.mutable_kalman()->set_process_noise(NAN);
-           return Config(3, k);
-         }(), StreamFrames(3)});
+  clip("ClipMessageOverLimit", kLimit, {HeaderRequest(Header(3)), Chunk(kMaxMessageBytes / 8 + 3)});
+  stream("StreamSamplesNotWholeFrames", kInvalid,
+         {Config(3, kalman), StreamFrames(3), StreamFrames(4)});
+  stream("StreamBSpline", kInvalid,
+         {[] {
+            v1::FilterSpec b;
+            b.mutable_bspline()->set_control_points(10);
+            return Config(3, b);
+          }(),
+          StreamFrames(3)});
+  stream("StreamProcessNoiseNaN", kInvalid,
+         {[] {
+            v1::FilterSpec k;
+            k.mutable_kalman()->set_process_noise(NAN);
+            return Config(3, k);
+          }(),
+          StreamFrames(3)});
   stream("StreamFramesBeforeConfig", kOrder, {StreamFrames(3), Config(3, kalman)});
   stream("StreamTooManyChannels", kLimit, {Config(kMaxChannels + 1, kalman)});
   return cases;
@@ -170,15 +179,16 @@ grpc::Status RunStream(v1::Smoothd::Stub& stub, const std::vector<v1::StreamFilt
 }
 
 TEST(BadRequestsTest, TenThousandBadRequestsGetTheirCodesAndDoNotGrowTheServer) {
-  std::unique_ptr<SmoothdChild> server = SmoothdChild::Start(
-      {absl::StrCat("--max_clip_samples=", kMaxClipSamples),
-       absl::StrCat("--max_channels=", kMaxChannels),
-       absl::StrCat("--max_message_bytes=", kMaxMessageBytes)},
-      kPinnedMallocEnvironment);
+  std::unique_ptr<SmoothdChild> server =
+      SmoothdChild::Start({absl::StrCat("--max_clip_samples=", kMaxClipSamples),
+                           absl::StrCat("--max_channels=", kMaxChannels),
+                           absl::StrCat("--max_message_bytes=", kMaxMessageBytes)},
+                          kPinnedMallocEnvironment);
   ASSERT_NE(server, nullptr);
   const std::vector<BadCase> cases = Cases();
   std::vector<std::unique_ptr<v1::Smoothd::Stub>> stubs;
-  for (int i = 0; i < kClientThreads; ++i) stubs.push_back(v1::Smoothd::NewStub(server->NewChannel(i)));
+  for (int i = 0; i < kClientThreads; ++i)
+    stubs.push_back(v1::Smoothd::NewStub(server->NewChannel(i)));
 
   // Per case: calls made, and calls that got another code (with the first such status).
   struct Tally {
@@ -193,8 +203,8 @@ TEST(BadRequestsTest, TenThousandBadRequestsGetTheirCodesAndDoNotGrowTheServer) 
         for (int i = from + t; i < to; i += kClientThreads) {
           const size_t k = static_cast<size_t>(i) % cases.size();
           const BadCase& c = cases[k];
-          const grpc::Status status = c.stream ? RunStream(*stubs[t], c.frames)
-                                               : RunClip(*stubs[t], c.clip, 10s).status;
+          const grpc::Status status =
+              c.stream ? RunStream(*stubs[t], c.frames) : RunClip(*stubs[t], c.clip, 10s).status;
           Tally& tally = tallies[t][k];
           ++tally.calls;
           if (status.error_code() != c.code && tally.wrong++ == 0) {
@@ -225,11 +235,12 @@ TEST(BadRequestsTest, TenThousandBadRequestsGetTheirCodesAndDoNotGrowTheServer) 
                             << "; first: " << sum.first_wrong;
   }
   EXPECT_EQ(total, kCalls);
-  std::printf("bad requests: %d calls over %zu cases; server RSS %lld KiB at the start, %lld "
-              "after 1,000, %lld after 10,000 (%+.2f %%)\n",
-              total, cases.size(), static_cast<long long>(rss_start),
-              static_cast<long long>(rss_1000), static_cast<long long>(rss_10000),
-              100.0 * (static_cast<double>(rss_10000) / static_cast<double>(rss_1000) - 1.0));
+  std::printf(
+      "bad requests: %d calls over %zu cases; server RSS %lld KiB at the start, %lld "
+      "after 1,000, %lld after 10,000 (%+.2f %%)\n",
+      total, cases.size(), static_cast<long long>(rss_start), static_cast<long long>(rss_1000),
+      static_cast<long long>(rss_10000),
+      100.0 * (static_cast<double>(rss_10000) / static_cast<double>(rss_1000) - 1.0));
   EXPECT_LE(rss_10000, rss_1000 + kRssGrowthBoundKb)
       << "the server grew from " << rss_1000 << " KiB after 1,000 bad calls to " << rss_10000
       << " KiB after 10,000";
@@ -240,8 +251,8 @@ TEST(BadRequestsTest, TenThousandBadRequestsGetTheirCodesAndDoNotGrowTheServer) 
   load.channels = 132;
   load.chunk_frames = 100;  // 105 KB a chunk, under the 256 KiB message limit.
   const ClipOutcome good = RunClip(*stubs[0], ClipRequests(load), 10s);
-  EXPECT_TRUE(good.Complete(load)) << CodeName(good.status.error_code()) << ": "
-                                   << good.status.error_message();
+  EXPECT_TRUE(good.Complete(load))
+      << CodeName(good.status.error_code()) << ": " << good.status.error_message();
   std::atomic<bool> stop{false};
   std::thread stopper([&] {
     std::this_thread::sleep_for(300ms);

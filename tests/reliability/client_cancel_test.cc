@@ -72,19 +72,20 @@ TEST(ClientCancelTest, CancelMidUploadEndsTheCallFreesTheClipAndTheNextCallSucce
       server->pid(), [&](int64_t rss) { return rss <= baseline + kFreedWithinKb; }, 5s);
   const double freed_ms =
       std::chrono::duration<double, std::milli>(Clock::now() - cancelled).count();
-  std::printf("client cancel: server RSS %lld KiB before the call, %lld KiB holding %lld frames "
-              "x %d channels, %lld KiB %.0f ms after the cancel; logged %s after %.0f ms\n",
-              static_cast<long long>(baseline), static_cast<long long>(held),
-              static_cast<long long>(line->frames), kChannels, static_cast<long long>(after),
-              freed_ms, line->status.c_str(), line->duration_ms);
+  std::printf(
+      "client cancel: server RSS %lld KiB before the call, %lld KiB holding %lld frames "
+      "x %d channels, %lld KiB %.0f ms after the cancel; logged %s after %.0f ms\n",
+      static_cast<long long>(baseline), static_cast<long long>(held),
+      static_cast<long long>(line->frames), kChannels, static_cast<long long>(after), freed_ms,
+      line->status.c_str(), line->duration_ms);
   EXPECT_LE(after, baseline + kFreedWithinKb)
-      << "the cancelled clip's memory was not given back: " << after << " KiB, against "
-      << baseline << " before the call and " << held << " while holding it";
+      << "the cancelled clip's memory was not given back: " << after << " KiB, against " << baseline
+      << " before the call and " << held << " while holding it";
 
   // The next call is served, whole.
   const ClipOutcome next = RunClip(*stub, small_requests, 30s);
-  EXPECT_TRUE(next.Complete(small)) << CodeName(next.status.error_code()) << ": "
-                                    << next.status.error_message();
+  EXPECT_TRUE(next.Complete(small))
+      << CodeName(next.status.error_code()) << ": " << next.status.error_message();
   server->process().Signal(SIGTERM);
   // 20 s: gRPC's shutdown sometimes lingers 10 s (ProcessExitsPromptlyOnceStopped pins it).
   EXPECT_EQ(server->process().WaitForExit(20s), std::optional<int>(0)) << server->Tail();

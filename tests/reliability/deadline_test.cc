@@ -114,11 +114,12 @@ TEST_F(DeadlineTest, ADeadlinePassedDuringTheUploadEndsTheCallOnTheServerSoonAft
   const std::optional<RpcLine> line = NextClipLine(0, kGrace + 5s);
   ASSERT_TRUE(line.has_value()) << "the server never ended the call; " << server_->Tail();
   const double seen_ms = call.total_ms + Ms(Clock::now() - client_done);
-  std::printf("deadline %lld ms during the upload: client ended after %.0f ms, server logged "
-              "%s after %.0f ms having taken %lld of %lld frames (line seen at %.0f ms)\n",
-              static_cast<long long>(kDeadline.count()), call.total_ms, line->status.c_str(),
-              line->duration_ms, static_cast<long long>(line->frames),
-              static_cast<long long>(BigClip().frames), seen_ms);
+  std::printf(
+      "deadline %lld ms during the upload: client ended after %.0f ms, server logged "
+      "%s after %.0f ms having taken %lld of %lld frames (line seen at %.0f ms)\n",
+      static_cast<long long>(kDeadline.count()), call.total_ms, line->status.c_str(),
+      line->duration_ms, static_cast<long long>(line->frames),
+      static_cast<long long>(BigClip().frames), seen_ms);
   EXPECT_TRUE(EndedPastDeadline(*line)) << line->status << ": " << line->message;
   EXPECT_LT(line->frames, BigClip().frames) << "the server read the whole clip";
   EXPECT_LE(line->duration_ms, Ms(kDeadline + kGrace));
@@ -149,14 +150,14 @@ TEST_F(DeadlineTest, ADeadlinePassedWhileTheResultIsSentStopsTheWorkOnTheServer)
   const std::optional<RpcLine> line = NextClipLine(lines_before, kGrace + 5s);
   ASSERT_TRUE(line.has_value()) << "the server never ended the call; " << server_->Tail();
   const double seen_ms = call.total_ms + Ms(Clock::now() - client_done);
-  std::printf("whole call: upload %.0f ms, total %.0f ms (server %.0f ms); deadline %lld ms: "
-              "client ended after %.0f ms (upload %.0f ms) with %lld of %lld frames, server "
-              "logged %s after %.0f ms (line seen at %.0f ms)\n",
-              full.upload_ms, full.total_ms, full_line->duration_ms,
-              static_cast<long long>(deadline.count()), call.total_ms, call.upload_ms,
-              static_cast<long long>(call.outcome.frames_back),
-              static_cast<long long>(BigClip().frames), line->status.c_str(), line->duration_ms,
-              seen_ms);
+  std::printf(
+      "whole call: upload %.0f ms, total %.0f ms (server %.0f ms); deadline %lld ms: "
+      "client ended after %.0f ms (upload %.0f ms) with %lld of %lld frames, server "
+      "logged %s after %.0f ms (line seen at %.0f ms)\n",
+      full.upload_ms, full.total_ms, full_line->duration_ms,
+      static_cast<long long>(deadline.count()), call.total_ms, call.upload_ms,
+      static_cast<long long>(call.outcome.frames_back), static_cast<long long>(BigClip().frames),
+      line->status.c_str(), line->duration_ms, seen_ms);
   EXPECT_EQ(call.outcome.status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED)
       << call.outcome.status.error_message();
   EXPECT_LT(call.outcome.frames_back, BigClip().frames);

@@ -27,8 +27,7 @@ double Sample(uint32_t seed, int64_t frame, int channel) {
   const uint64_t bits = Mix((uint64_t{seed} << 48) ^ (static_cast<uint64_t>(frame) << 12) ^
                             static_cast<uint64_t>(channel));
   const double jitter = static_cast<double>(bits >> 11) * 0x1.0p-53 - 0.5;
-  return 40.0 * std::sin(0.01 * static_cast<double>(frame) * (1.0 + 0.1 * channel) + seed) +
-         jitter;
+  return 40.0 * std::sin(0.01 * static_cast<double>(frame) * (1.0 + 0.1 * channel) + seed) + jitter;
 }
 
 void Hash(uint64_t& h, const google::protobuf::RepeatedField<double>& values) {
@@ -49,11 +48,23 @@ std::string ChannelName(int c) {
 }  // namespace
 
 std::string CodeName(grpc::StatusCode code) {
-  static constexpr const char* kNames[] = {
-      "OK", "CANCELLED", "UNKNOWN", "INVALID_ARGUMENT", "DEADLINE_EXCEEDED", "NOT_FOUND",
-      "ALREADY_EXISTS", "PERMISSION_DENIED", "RESOURCE_EXHAUSTED", "FAILED_PRECONDITION",
-      "ABORTED", "OUT_OF_RANGE", "UNIMPLEMENTED", "INTERNAL", "UNAVAILABLE", "DATA_LOSS",
-      "UNAUTHENTICATED"};
+  static constexpr const char* kNames[] = {"OK",
+                                           "CANCELLED",
+                                           "UNKNOWN",
+                                           "INVALID_ARGUMENT",
+                                           "DEADLINE_EXCEEDED",
+                                           "NOT_FOUND",
+                                           "ALREADY_EXISTS",
+                                           "PERMISSION_DENIED",
+                                           "RESOURCE_EXHAUSTED",
+                                           "FAILED_PRECONDITION",
+                                           "ABORTED",
+                                           "OUT_OF_RANGE",
+                                           "UNIMPLEMENTED",
+                                           "INTERNAL",
+                                           "UNAVAILABLE",
+                                           "DATA_LOSS",
+                                           "UNAUTHENTICATED"};
   const int c = static_cast<int>(code);
   return c >= 0 && c <= 16 ? kNames[c] : absl::StrCat("CODE_", c);
 }
@@ -84,8 +95,8 @@ StreamOutcome RunKalmanStream(v1::Smoothd::Stub& stub, const StreamLoad& load,
   while (open && !stop.load()) {
     if (load.rate_hz > 0) {
       std::this_thread::sleep_until(
-          begin + std::chrono::nanoseconds(static_cast<int64_t>(
-                      1e9 * static_cast<double>(out.sent) / load.rate_hz)));
+          begin + std::chrono::nanoseconds(
+                      static_cast<int64_t>(1e9 * static_cast<double>(out.sent) / load.rate_hz)));
     }
     const uint64_t sequence = static_cast<uint64_t>(out.sent) + 1;
     request.Clear();
@@ -123,8 +134,8 @@ StreamOutcome RunKalmanStream(v1::Smoothd::Stub& stub, const StreamLoad& load,
       out.summary_frames = response.summary().frames();
       out.summary_requests = response.summary().requests();
     } else if (out.wrong++ == 0) {
-      out.first_wrong = "a frames response after the last request: " +
-                        response.ShortDebugString().substr(0, 200);
+      out.first_wrong =
+          "a frames response after the last request: " + response.ShortDebugString().substr(0, 200);
     }
   }
   out.status = stream->Finish();
@@ -208,8 +219,9 @@ ClipLoopOutcome RunClipLoop(v1::Smoothd::Stub& stub, const ClipLoad& load,
       if (out.first_failure.empty()) {
         out.first_failure = absl::StrFormat(
             "OK but incomplete: %d frames back of %d, contiguous %d, summary %d (%d frames, %d "
-            "channels)", call.frames_back, load.frames, call.contiguous, call.summary,
-            call.summary_frames, call.summary_channels);
+            "channels)",
+            call.frames_back, load.frames, call.contiguous, call.summary, call.summary_frames,
+            call.summary_channels);
       }
     } else if (call.hash != reference_hash) {
       ++out.mismatched;

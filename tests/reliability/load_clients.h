@@ -73,12 +73,12 @@ std::vector<v1::SmoothClipRequest> ClipRequests(const ClipLoad& load);
 
 struct ClipOutcome {
   grpc::Status status;
-  int64_t frames_back = 0;    // Frames in the ClipFrames chunks.
-  bool contiguous = true;     // first_frame and frame_count follow on, sizes match.
-  bool summary = false;       // A ClipSummary came last,
-  int64_t summary_frames = -1;  // with this frame count
+  int64_t frames_back = 0;        // Frames in the ClipFrames chunks.
+  bool contiguous = true;         // first_frame and frame_count follow on, sizes match.
+  bool summary = false;           // A ClipSummary came last,
+  int64_t summary_frames = -1;    // with this frame count
   int64_t summary_channels = -1;  // and this many channel results.
-  uint64_t hash = 0;          // FNV-1a of every output sample's bits, in order.
+  uint64_t hash = 0;              // FNV-1a of every output sample's bits, in order.
 
   bool Complete(const ClipLoad& load) const {
     return status.ok() && contiguous && frames_back == load.frames && summary &&

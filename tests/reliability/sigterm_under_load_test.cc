@@ -89,11 +89,11 @@ TEST(SigtermUnderLoadTest, CallsCompleteOrEndUnavailableHealthSaysNotServingAndE
   std::this_thread::sleep_for(kLoadBeforeSignal);
   const Clock::time_point signalled = Clock::now();
   server->process().Signal(SIGTERM);
-  ASSERT_TRUE(server->process()
-                  .WaitForLine([](const std::string& l) { return l.find("\"draining\"") !=
-                                                               std::string::npos; },
-                               5s)
-                  .has_value())
+  ASSERT_TRUE(
+      server->process()
+          .WaitForLine(
+              [](const std::string& l) { return l.find("\"draining\"") != std::string::npos; }, 5s)
+          .has_value())
       << server->Tail();
   // During the drain the port still answers, and says NOT_SERVING to a new client.
   {
@@ -127,16 +127,16 @@ TEST(SigtermUnderLoadTest, CallsCompleteOrEndUnavailableHealthSaysNotServingAndE
     requests += s.sent;
     EXPECT_EQ(s.wrong, 0) << "stream " << i << ": " << s.first_wrong;
     EXPECT_FALSE(s.SilentlyTruncated())
-        << "stream " << i << ": OK with " << s.answered << " of " << s.sent
-        << " answered, summary " << s.summary << " (" << s.summary_frames << " frames)";
+        << "stream " << i << ": OK with " << s.answered << " of " << s.sent << " answered, summary "
+        << s.summary << " (" << s.summary_frames << " frames)";
     if (i % 2 == 0) {
       EXPECT_TRUE(s.Complete()) << "stream " << i << " half-closed inside the drain: "
                                 << CodeName(s.status.error_code()) << " "
                                 << s.status.error_message();
     } else {
-      EXPECT_TRUE(EndedByShutdown(s.status)) << "stream " << i << ": "
-                                             << CodeName(s.status.error_code()) << " "
-                                             << s.status.error_message();
+      EXPECT_TRUE(EndedByShutdown(s.status))
+          << "stream " << i << ": " << CodeName(s.status.error_code()) << " "
+          << s.status.error_message();
     }
     if (s.Complete()) ++completed;
     if (EndedByShutdown(s.status)) ++cut;
@@ -183,13 +183,14 @@ TEST(SigtermUnderLoadTest, CallsCompleteOrEndUnavailableHealthSaysNotServingAndE
       std::chrono::duration<double, std::milli>(*not_serving - signalled).count();
   const double refusal_ms =
       std::chrono::duration<double, std::milli>(first_refusal - signalled).count();
-  std::printf("sigterm: %d streams (%lld requests) + %d clip loops (%lld clips, %lld whole); "
-              "NOT_SERVING heard %.1f ms after the signal, first clip refused at %.1f ms; "
-              "%d clips finished OK during the drain; %d streams completed, %d cut "
-              "UNAVAILABLE/CANCELLED, 0 truncated; exit %d after %.0f ms\n",
-              kStreams, static_cast<long long>(requests), kClipLoops,
-              static_cast<long long>(clip_calls), static_cast<long long>(clips_complete),
-              health_ms, refusal_ms, drained_ok, completed, cut, exit_code.value_or(-1), exit_ms);
+  std::printf(
+      "sigterm: %d streams (%lld requests) + %d clip loops (%lld clips, %lld whole); "
+      "NOT_SERVING heard %.1f ms after the signal, first clip refused at %.1f ms; "
+      "%d clips finished OK during the drain; %d streams completed, %d cut "
+      "UNAVAILABLE/CANCELLED, 0 truncated; exit %d after %.0f ms\n",
+      kStreams, static_cast<long long>(requests), kClipLoops, static_cast<long long>(clip_calls),
+      static_cast<long long>(clips_complete), health_ms, refusal_ms, drained_ok, completed, cut,
+      exit_code.value_or(-1), exit_ms);
   // NOT_SERVING is set before new calls are refused (server.cc); a 50 ms allowance covers the
   // Watch's notification crossing its own connection while a refusal crosses another.
   EXPECT_LE(health_ms, refusal_ms + 50.0) << "clients were refused before health said so";
@@ -211,18 +212,17 @@ TEST(SigtermUnderLoadTest, ProcessExitsPromptlyOnceStopped) {
     const ClipOutcome call = RunClip(*stub, requests, 60s);
     ASSERT_TRUE(call.Complete(clip)) << call.status.error_message();
     server->process().Signal(SIGTERM);
-    ASSERT_TRUE(server->process()
-                    .WaitForLine([](const std::string& l) {
-                      return l.find("\"stopped\"") != std::string::npos;
-                    }, 5s)
-                    .has_value())
+    ASSERT_TRUE(
+        server->process()
+            .WaitForLine(
+                [](const std::string& l) { return l.find("\"stopped\"") != std::string::npos; }, 5s)
+            .has_value())
         << server->Tail();
     const Clock::time_point stopped = Clock::now();
     const std::optional<int> code = server->process().WaitForExit(20s);
     const double linger_ms =
         std::chrono::duration<double, std::milli>(Clock::now() - stopped).count();
-    std::printf("run %d: exit %d, %.0f ms after \"stopped\"\n", run, code.value_or(-1),
-                linger_ms);
+    std::printf("run %d: exit %d, %.0f ms after \"stopped\"\n", run, code.value_or(-1), linger_ms);
     EXPECT_EQ(code, std::optional<int>(0));
     EXPECT_LE(linger_ms, static_cast<double>(std::chrono::milliseconds(kPrompt).count()))
         << "run " << run << ": the process lingered after logging \"stopped\"";

@@ -86,11 +86,12 @@ TEST(SlowReaderTest, AClientThatNeverReadsIsHeldBackByFlowControlNotBufferedWith
   const int64_t stalled_at = written.load();
   const int64_t stalled_rss = server->RssKb();
   peak = std::max(peak, stalled_rss);
-  std::printf("slow reader: the client's Write blocked after %lld of %lld requests (%.1f MB); "
-              "server RSS %lld KiB idle, at most %lld KiB while the client did not read\n",
-              static_cast<long long>(stalled_at), static_cast<long long>(kRequests),
-              stalled_at * (kChannels * 8 + 8) / 1e6, static_cast<long long>(baseline),
-              static_cast<long long>(peak));
+  std::printf(
+      "slow reader: the client's Write blocked after %lld of %lld requests (%.1f MB); "
+      "server RSS %lld KiB idle, at most %lld KiB while the client did not read\n",
+      static_cast<long long>(stalled_at), static_cast<long long>(kRequests),
+      stalled_at * (kChannels * 8 + 8) / 1e6, static_cast<long long>(baseline),
+      static_cast<long long>(peak));
   EXPECT_FALSE(write_failed.load()) << "the server ended the stream";
   EXPECT_LT(stalled_at, kRequests) << "every request was taken without one answer being read";
   EXPECT_LE(peak, baseline + kBoundedKb)
@@ -109,8 +110,10 @@ TEST(SlowReaderTest, AClientThatNeverReadsIsHeldBackByFlowControlNotBufferedWith
   EXPECT_LE(line->frames, stalled_at);
   const int64_t after = WaitForRss(
       server->pid(), [&](int64_t rss) { return rss <= baseline + 4096; }, 5s);
-  std::printf("slow reader: server answered %lld frames before the client cancelled; RSS %lld "
-              "KiB after\n", static_cast<long long>(line->frames), static_cast<long long>(after));
+  std::printf(
+      "slow reader: server answered %lld frames before the client cancelled; RSS %lld "
+      "KiB after\n",
+      static_cast<long long>(line->frames), static_cast<long long>(after));
   EXPECT_LE(after, baseline + 4096);
   std::atomic<bool> stop{false};
   std::thread stopper([&] {

@@ -14,7 +14,8 @@
 #include "gtest/gtest.h"
 
 #ifndef SMOOTHD_BINARY
-#error "SMOOTHD_BINARY must be the path of the smoothd executable (tests/reliability/CMakeLists.txt)"
+#error \
+    "SMOOTHD_BINARY must be the path of the smoothd executable (tests/reliability/CMakeLists.txt)"
 #endif
 
 namespace smoothd::reliability {
@@ -29,7 +30,8 @@ std::optional<google::protobuf::Struct> ParseJson(const std::string& line) {
   return json;
 }
 
-const google::protobuf::Value& Field(const google::protobuf::Struct& json, const std::string& name) {
+const google::protobuf::Value& Field(const google::protobuf::Struct& json,
+                                     const std::string& name) {
   static const google::protobuf::Value* missing = new google::protobuf::Value;
   auto it = json.fields().find(name);
   return it == json.fields().end() ? *missing : it->second;
@@ -175,8 +177,7 @@ RssSampler::RssSampler(pid_t pid, std::chrono::milliseconds period) : pid_(pid) 
       const int64_t rss = ReadRssKb(pid_);
       {
         std::lock_guard<std::mutex> lock(mu_);
-        samples_.push_back(
-            {std::chrono::duration<double>(Clock::now() - start).count(), rss});
+        samples_.push_back({std::chrono::duration<double>(Clock::now() - start).count(), rss});
       }
       next += period;
       while (!stop_.load() && Clock::now() < next) {

@@ -2,12 +2,12 @@
 // bounded time (40 s by default; SMOOTHD_SOAK_SECONDS for a longer run by hand). Nothing may be
 // lost (every request answered, in order, with the values a reference filter gives; every clip
 // whole, with the bits an idle server gives) and the server's memory must be flat once warm.
+#include <algorithm>
 #include <chrono>
 #include <csignal>
-#include <cstdio>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
-#include <algorithm>
 #include <memory>
 #include <thread>
 #include <vector>
@@ -78,8 +78,8 @@ TEST(SoakTest, SixtyFourStreamsAndEightClipLoopsLoseNothingAndHoldMemoryFlat) {
     loads[i].seed = static_cast<uint32_t>(100 + i);
     clip_requests.push_back(ClipRequests(loads[i]));
     const ClipOutcome idle = RunClip(*stubs[0], clip_requests[i], 30s);
-    ASSERT_TRUE(idle.Complete(loads[i])) << CodeName(idle.status.error_code()) << ": "
-                                         << idle.status.error_message();
+    ASSERT_TRUE(idle.Complete(loads[i]))
+        << CodeName(idle.status.error_code()) << ": " << idle.status.error_message();
     reference[i] = idle.hash;
   }
 
@@ -128,10 +128,10 @@ TEST(SoakTest, SixtyFourStreamsAndEightClipLoopsLoseNothingAndHoldMemoryFlat) {
   for (int i = 0; i < kClipLoops; ++i) {
     const ClipLoopOutcome& c = clips[i];
     clip_calls += c.calls;
-    EXPECT_EQ(c.complete, c.calls) << "clip loop " << i << ": " << c.truncated << " truncated, "
-                                   << c.mismatched << " with other values, "
-                                   << c.calls - c.complete - c.truncated - c.mismatched
-                                   << " failed; first: " << c.first_failure;
+    EXPECT_EQ(c.complete, c.calls)
+        << "clip loop " << i << ": " << c.truncated << " truncated, " << c.mismatched
+        << " with other values, " << c.calls - c.complete - c.truncated - c.mismatched
+        << " failed; first: " << c.first_failure;
     EXPECT_GE(c.calls, 5) << "clip loop " << i << " barely ran";
   }
   // The server's side: every call it logged ended OK.
@@ -154,19 +154,19 @@ TEST(SoakTest, SixtyFourStreamsAndEightClipLoopsLoseNothingAndHoldMemoryFlat) {
   const int64_t first = MedianRssKb(samples, 0, third);
   ASSERT_GT(warm, 0);
   ASSERT_GT(late, 0);
-  std::printf("soak: %d s, %d streams paced at %.0f Hz (%.0f Hz on average, the slowest %.0f) "
-              "+ %d clip loops (132 x 5000, B-spline): %lld stream requests, %lld clips; server "
-              "RSS median %lld KiB (first third), %lld KiB (middle), %lld KiB (last third): "
-              "%+.1f %%\n",
-              seconds, kStreams, kStreamRateHz,
-              static_cast<double>(requests) / kStreams / seconds,
-              static_cast<double>(least) / seconds, kClipLoops, static_cast<long long>(requests),
-              static_cast<long long>(clip_calls), static_cast<long long>(first),
-              static_cast<long long>(warm), static_cast<long long>(late),
-              100.0 * (static_cast<double>(late) / static_cast<double>(warm) - 1.0));
+  std::printf(
+      "soak: %d s, %d streams paced at %.0f Hz (%.0f Hz on average, the slowest %.0f) "
+      "+ %d clip loops (132 x 5000, B-spline): %lld stream requests, %lld clips; server "
+      "RSS median %lld KiB (first third), %lld KiB (middle), %lld KiB (last third): "
+      "%+.1f %%\n",
+      seconds, kStreams, kStreamRateHz, static_cast<double>(requests) / kStreams / seconds,
+      static_cast<double>(least) / seconds, kClipLoops, static_cast<long long>(requests),
+      static_cast<long long>(clip_calls), static_cast<long long>(first),
+      static_cast<long long>(warm), static_cast<long long>(late),
+      100.0 * (static_cast<double>(late) / static_cast<double>(warm) - 1.0));
   EXPECT_LE(static_cast<double>(late), (1.0 + kRssGrowthBound) * static_cast<double>(warm))
-      << "server RSS grew after warm-up: median " << warm << " KiB in the middle third, "
-      << late << " KiB in the last";
+      << "server RSS grew after warm-up: median " << warm << " KiB in the middle third, " << late
+      << " KiB in the last";
   server->process().Signal(SIGTERM);
   // 20 s: gRPC's shutdown sometimes lingers 10 s (ProcessExitsPromptlyOnceStopped pins it).
   EXPECT_EQ(server->process().WaitForExit(20s), std::optional<int>(0)) << server->Tail();

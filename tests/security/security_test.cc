@@ -36,22 +36,26 @@ class Certificates {
     fs::create_directories(dir_);
     const std::string d = dir_.string();
     const std::string script =
-        "set -e; cd '" + d + "'\n"
+        "set -e; cd '" + d +
+        "'\n"
         "printf 'subjectAltName=IP:127.0.0.1,DNS:localhost\\n' > server.ext\n"
         "for ca in ca rogue; do\n"
         "  openssl req -x509 -newkey rsa:2048 -nodes -days 2 -subj \"/CN=smoothd test $ca\" "
         "-keyout $ca.key -out $ca.crt\n"
         "done\n"
-        "openssl req -newkey rsa:2048 -nodes -subj /CN=127.0.0.1 -keyout server.key -out server.csr\n"
+        "openssl req -newkey rsa:2048 -nodes -subj /CN=127.0.0.1 -keyout server.key -out "
+        "server.csr\n"
         "openssl x509 -req -in server.csr -CA ca.crt -CAkey ca.key -CAcreateserial -days 2 "
         "-extfile server.ext -out server.crt\n"
         "for who in client:ca stranger:rogue; do\n"
         "  n=${who%:*}; ca=${who#*:}\n"
         "  openssl req -newkey rsa:2048 -nodes -subj /CN=$n -keyout $n.key -out $n.csr\n"
-        "  openssl x509 -req -in $n.csr -CA $ca.crt -CAkey $ca.key -CAcreateserial -days 2 -out $n.crt\n"
+        "  openssl x509 -req -in $n.csr -CA $ca.crt -CAkey $ca.key -CAcreateserial -days 2 -out "
+        "$n.crt\n"
         "done\n";
     std::ofstream(dir_ / "make.sh") << script;
-    ok_ = std::system(("bash '" + (dir_ / "make.sh").string() + "' > '" + d + "/openssl.log' 2>&1").c_str()) == 0;
+    ok_ = std::system(("bash '" + (dir_ / "make.sh").string() + "' > '" + d + "/openssl.log' 2>&1")
+                          .c_str()) == 0;
   }
   ~Certificates() {
     std::error_code ec;
@@ -72,7 +76,8 @@ const Certificates& Certs() {
   return *certs;
 }
 
-std::unique_ptr<SmoothdServer> StartServer(const TlsFiles& tls, std::vector<std::string> tokens = {}) {
+std::unique_ptr<SmoothdServer> StartServer(const TlsFiles& tls,
+                                           std::vector<std::string> tokens = {}) {
   ServerOptions options;
   options.listen = "127.0.0.1:0";
   options.log_rpcs = false;
@@ -84,7 +89,8 @@ std::unique_ptr<SmoothdServer> StartServer(const TlsFiles& tls, std::vector<std:
 }
 
 std::shared_ptr<grpc::Channel> TlsChannel(const SmoothdServer& server, const std::string& ca,
-                                          const std::string& cert = "", const std::string& key = "") {
+                                          const std::string& cert = "",
+                                          const std::string& key = "") {
   grpc::SslCredentialsOptions options;
   options.pem_root_certs = Certs().pem(ca);
   if (!cert.empty()) {
@@ -94,7 +100,8 @@ std::shared_ptr<grpc::Channel> TlsChannel(const SmoothdServer& server, const std
   return grpc::CreateChannel(server.address(), grpc::SslCredentials(options));
 }
 
-grpc::Status Capabilities(const std::shared_ptr<grpc::Channel>& channel, const std::string& authorization = "") {
+grpc::Status Capabilities(const std::shared_ptr<grpc::Channel>& channel,
+                          const std::string& authorization = "") {
   auto stub = v1::Smoothd::NewStub(channel);
   grpc::ClientContext context;
   context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
@@ -117,18 +124,21 @@ TEST_F(SecurityTest, TlsServesVerifiedClientsAndRefusesPlaintext) {
       Capabilities(grpc::CreateChannel(server->address(), grpc::InsecureChannelCredentials()));
   EXPECT_EQ(plaintext.error_code(), grpc::StatusCode::UNAVAILABLE) << plaintext.error_message();
   // A client that trusts another CA refuses the server.
-  EXPECT_EQ(Capabilities(TlsChannel(*server, "rogue.crt")).error_code(), grpc::StatusCode::UNAVAILABLE);
+  EXPECT_EQ(Capabilities(TlsChannel(*server, "rogue.crt")).error_code(),
+            grpc::StatusCode::UNAVAILABLE);
   server->Shutdown(absl::Seconds(1));
 }
 
 TEST_F(SecurityTest, MutualTlsNeedsAClientCertificateFromTheClientCa) {
-  auto server = StartServer({Certs().path("server.crt"), Certs().path("server.key"), Certs().path("ca.crt")});
+  auto server =
+      StartServer({Certs().path("server.crt"), Certs().path("server.key"), Certs().path("ca.crt")});
   ASSERT_NE(server, nullptr);
   EXPECT_TRUE(Capabilities(TlsChannel(*server, "ca.crt", "client.crt", "client.key")).ok());
   EXPECT_EQ(Capabilities(TlsChannel(*server, "ca.crt")).error_code(), grpc::StatusCode::UNAVAILABLE)
       << "no client certificate";
-  EXPECT_EQ(Capabilities(TlsChannel(*server, "ca.crt", "stranger.crt", "stranger.key")).error_code(),
-            grpc::StatusCode::UNAVAILABLE)
+  EXPECT_EQ(
+      Capabilities(TlsChannel(*server, "ca.crt", "stranger.crt", "stranger.key")).error_code(),
+      grpc::StatusCode::UNAVAILABLE)
       << "a certificate of another CA";
   server->Shutdown(absl::Seconds(1));
 }
@@ -198,7 +208,8 @@ TEST(TokenTest, ConstantTimeEqualsComparesWholeStrings) {
 }
 
 TEST(TokenTest, TokenFileTakesOneTokenALine) {
-  const fs::path file = fs::temp_directory_path() / ("smoothd-tokens-" + std::to_string(::getpid()));
+  const fs::path file =
+      fs::temp_directory_path() / ("smoothd-tokens-" + std::to_string(::getpid()));
   std::ofstream(file) << "# pipeline tokens\n  alpha  \n\nbeta\n";
   absl::StatusOr<std::vector<std::string>> tokens = ReadTokenFile(file.string());
   ASSERT_TRUE(tokens.ok()) << tokens.status();

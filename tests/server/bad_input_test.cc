@@ -260,7 +260,8 @@ std::vector<ClipCase> ClipCases() {
        "header.filter.bspline.control_points = 11 exceeds the clip's 10 frames: the fit needs "
        "at least one sample per control point (control_points = frames interpolates)"},
       {"ControlPointsMissing", WithFilter(BSplineWith([](v1::BSpline& b) { b.clear_control(); })),
-       kInvalid, "header.filter.bspline.control_points: required (or control_points_per_second, or "
+       kInvalid,
+       "header.filter.bspline.control_points: required (or control_points_per_second, or "
        "auto_control_points)"},
       {"PerSecondZero",
        WithFilter(BSplineWith([](v1::BSpline& b) { b.set_control_points_per_second(0); })),

@@ -97,10 +97,10 @@ TEST_F(NewFiltersTest, PSplineWithFixedLambdaHasNoAutoChoiceAndGivesDerivatives)
   PSplineParams params;
   params.lambda = 10.0;
   const PSplineSmooth want = *PSplineFit(View(clip), params);
-  EXPECT_TRUE(BitwiseEqual(call.samples(),
-                           Samples(want.curve.EvaluateFrames(0, clip.rows(), kRate))));
-  EXPECT_TRUE(BitwiseEqual(call.velocity(),
-                           Samples(want.curve.EvaluateFrames(0, clip.rows(), kRate, 1))));
+  EXPECT_TRUE(
+      BitwiseEqual(call.samples(), Samples(want.curve.EvaluateFrames(0, clip.rows(), kRate))));
+  EXPECT_TRUE(
+      BitwiseEqual(call.velocity(), Samples(want.curve.EvaluateFrames(0, clip.rows(), kRate, 1))));
   EXPECT_EQ(call.summary().results(0).lambda(), 10.0);
   EXPECT_EQ(call.summary().results(0).control_points(), want.control_points);
   EXPECT_FALSE(call.summary().results(0).has_auto_choice());
@@ -124,8 +124,9 @@ TEST_F(NewFiltersTest, OneEuroAndConstantVelocityOfflineAreTheirCoreClipFunction
 
   v1::FilterSpec forward = rts;
   forward.mutable_constant_velocity()->set_forward_only(true);
-  EXPECT_TRUE(BitwiseEqual(Smooth(forward, clip).samples(),
-                           Samples(*ConstantVelocityFilterClip(View(clip), ConstantVelocityParams{}))));
+  EXPECT_TRUE(
+      BitwiseEqual(Smooth(forward, clip).samples(),
+                   Samples(*ConstantVelocityFilterClip(View(clip), ConstantVelocityParams{}))));
 }
 
 TEST_F(NewFiltersTest, AutoControlPointsAreChosenAndReportedPerChannel) {
@@ -294,8 +295,8 @@ TEST_F(NewFiltersTest, RotationChannelsAreUnwrappedAndWrappedBack) {
   ASSERT_TRUE(raw.status.ok()) << StatusText(raw.status);
   double raw_worst = 0.0;
   for (int64_t f = 0; f < clip.rows(); ++f) {
-    raw_worst = std::max(raw_worst,
-                         CircularDistance(raw.samples()[f], 150.0 + 40.0 * FrameTime(f, kRate)));
+    raw_worst =
+        std::max(raw_worst, CircularDistance(raw.samples()[f], 150.0 + 40.0 * FrameTime(f, kRate)));
   }
   EXPECT_GT(raw_worst, 30.0);
   EXPECT_FALSE(raw.summary().results(0).unwrapped());
@@ -316,7 +317,8 @@ std::vector<double> StreamOutputs(v1::Smoothd::Stub& stub, const v1::StreamConfi
   EXPECT_TRUE(run.status.ok()) << StatusText(run.status);
   std::vector<double> out;
   for (const auto& r : run.responses) {
-    if (r.has_frames()) out.insert(out.end(), r.frames().samples().begin(), r.frames().samples().end());
+    if (r.has_frames())
+      out.insert(out.end(), r.frames().samples().begin(), r.frames().samples().end());
     if (r.has_summary() && summary != nullptr) *summary = r.summary();
   }
   return out;
@@ -373,7 +375,8 @@ TEST_F(NewFiltersTest, NewStreamingFiltersResumeBitForBit) {
   config.set_resume_every(10);
   clip(20, 0) = clip(21, 0) = clip(55, 1) = NAN;  // Gaps before and after the token.
   v1::StreamSummary unbroken_summary;
-  const std::vector<double> unbroken = StreamOutputs(server_.stub(), config, clip, &unbroken_summary);
+  const std::vector<double> unbroken =
+      StreamOutputs(server_.stub(), config, clip, &unbroken_summary);
 
   // The first 57 frames, keeping the last token (after frame 50).
   std::string token;
@@ -400,7 +403,8 @@ TEST_F(NewFiltersTest, NewStreamingFiltersResumeBitForBit) {
   ASSERT_EQ(continued_summary.results_size(), 2);
   for (int c = 0; c < 2; ++c) {
     EXPECT_EQ(continued_summary.results(c).SerializeAsString(),
-              unbroken_summary.results(c).SerializeAsString()) << c;
+              unbroken_summary.results(c).SerializeAsString())
+        << c;
   }
   EXPECT_EQ(continued_summary.results(0).gaps_size(), 1);
   EXPECT_EQ(continued_summary.results(1).gaps(0).first_frame(), 55);
@@ -408,7 +412,7 @@ TEST_F(NewFiltersTest, NewStreamingFiltersResumeBitForBit) {
 
 TEST_F(NewFiltersTest, StreamsReportTheirGapsAndWhetherTheOutputFilledThem) {
   FrameMatrix clip = NoisyClip(300, 2);
-  clip(0, 0) = clip(1, 0) = NAN;                        // Before Kalman's first measurement.
+  clip(0, 0) = clip(1, 0) = NAN;  // Before Kalman's first measurement.
   for (int64_t f = 100; f < 105; ++f) clip(f, 0) = clip(f, 1) = NAN;  // Five frames.
   v1::StreamConfig config = SimpleConfig(2, KalmanSpec());
   v1::ChannelOverride* o = config.add_overrides();

@@ -39,13 +39,16 @@ TEST(ResumeTest, AStreamResumedOnAnotherReplicaGoesOnBitForBit) {
   // The unbroken stream: one frame a request.
   TestServer reference;
   std::vector<v1::StreamFilterRequest> requests = {ConfigRequest(config)};
-  for (int64_t f = 0; f < clip.rows(); ++f) requests.push_back(StreamFramesRequest(f, Frame(clip, f)));
+  for (int64_t f = 0; f < clip.rows(); ++f)
+    requests.push_back(StreamFramesRequest(f, Frame(clip, f)));
   const StreamRun unbroken = RunStreamRequests(reference.stub(), requests);
   ASSERT_TRUE(unbroken.status.ok()) << unbroken.status.error_message();
   ASSERT_EQ(unbroken.responses.size(), 101u);  // 100 frames and the summary.
   // Tokens on the responses that complete frames 10, 20, ..., 100 and on no other.
   for (int64_t f = 0; f < 100; ++f) {
-    EXPECT_EQ(unbroken.responses[static_cast<size_t>(f)].frames().resume_token().empty(), (f + 1) % 10 != 0) << f;
+    EXPECT_EQ(unbroken.responses[static_cast<size_t>(f)].frames().resume_token().empty(),
+              (f + 1) % 10 != 0)
+        << f;
   }
 
   // A replica serves the first 47 frames, keeping the last token (after frame 40), and dies.
@@ -74,13 +77,15 @@ TEST(ResumeTest, AStreamResumedOnAnotherReplicaGoesOnBitForBit) {
   v1::StreamConfig resumed = config;
   resumed.set_resume_token(token);
   std::vector<v1::StreamFilterRequest> rest = {ConfigRequest(resumed)};
-  for (int64_t f = resume_from; f < clip.rows(); ++f) rest.push_back(StreamFramesRequest(f, Frame(clip, f)));
+  for (int64_t f = resume_from; f < clip.rows(); ++f)
+    rest.push_back(StreamFramesRequest(f, Frame(clip, f)));
   const StreamRun continued = RunStreamRequests(other.stub(), rest);
   ASSERT_TRUE(continued.status.ok()) << continued.status.error_message();
   ASSERT_EQ(continued.responses.size(), 61u);
   for (int64_t f = resume_from; f < clip.rows(); ++f) {
     const v1::StreamFrames& want = unbroken.responses[static_cast<size_t>(f)].frames();
-    const v1::StreamFrames& got = continued.responses[static_cast<size_t>(f - resume_from)].frames();
+    const v1::StreamFrames& got =
+        continued.responses[static_cast<size_t>(f - resume_from)].frames();
     EXPECT_TRUE(BitwiseEqual(got.samples(), want.samples())) << "frame " << f;
     EXPECT_EQ(got.resume_token(), want.resume_token()) << "frame " << f;
   }
@@ -116,7 +121,8 @@ TEST(ResumeTest, ATokenThatDoesNotFitIsRefused) {
   for (const Case& c : std::vector<Case>{
            {"garbage", garbage, "config.resume_token: not a resume token"},
            {"another config", other_filter,
-            "config.resume_token: made by a stream with another config (channels or filters differ)"},
+            "config.resume_token: made by a stream with another config (channels or filters "
+            "differ)"},
            {"negative period", negative,
             "config.resume_every = -1: must be >= 0 frames (0 = no resume tokens)"}}) {
     const StreamRun bad = RunStreamRequests(server.stub(), {ConfigRequest(c.config)});

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "core/bspline_basis.h"
 #include "core/bspline_auto.h"
+#include "core/bspline_basis.h"
 #include "core/bspline_fit.h"
 #include "core/bspline_robust.h"
 #include "core/butterworth.h"
@@ -133,7 +133,8 @@ TEST(CapabilitiesTest, ReportsEveryFilterWithCoreDefaultsAndTheLimitsGiven) {
   ASSERT_NE(FindParameter(k, "convention"), nullptr);
 
   // The new filters' defaults, from core's parameter structs too.
-  EXPECT_EQ(DefaultOf(*FindFilter(caps, "butterworth"), "cutoff_hz"), ButterworthParams{}.cutoff_hz);
+  EXPECT_EQ(DefaultOf(*FindFilter(caps, "butterworth"), "cutoff_hz"),
+            ButterworthParams{}.cutoff_hz);
   EXPECT_EQ(DefaultOf(*FindFilter(caps, "butterworth"), "order"), ButterworthParams{}.order);
   EXPECT_EQ(FindParameter(*FindFilter(caps, "butterworth"), "order")->max(),
             ButterworthParams::kMaxOrder);
@@ -143,9 +144,12 @@ TEST(CapabilitiesTest, ReportsEveryFilterWithCoreDefaultsAndTheLimitsGiven) {
   EXPECT_EQ(DefaultOf(*FindFilter(caps, "constant_velocity"), "process_noise"),
             ConstantVelocityParams{}.process_noise);
   EXPECT_EQ(DefaultOf(*FindFilter(caps, "whittaker"), "order"), WhittakerParams{}.order);
-  EXPECT_EQ(DefaultOf(*FindFilter(caps, "pspline"), "penalty_order"), PSplineParams{}.penalty_order);
-  EXPECT_EQ(DefaultOf(bs, "auto_control_points.min_pct_sm1"), AutoControlPointsParams{}.min_pct_sm1);
-  EXPECT_EQ(DefaultOf(bs, "auto_control_points.max_pct_sm1"), AutoControlPointsParams{}.max_pct_sm1);
+  EXPECT_EQ(DefaultOf(*FindFilter(caps, "pspline"), "penalty_order"),
+            PSplineParams{}.penalty_order);
+  EXPECT_EQ(DefaultOf(bs, "auto_control_points.min_pct_sm1"),
+            AutoControlPointsParams{}.min_pct_sm1);
+  EXPECT_EQ(DefaultOf(bs, "auto_control_points.max_pct_sm1"),
+            AutoControlPointsParams{}.max_pct_sm1);
   EXPECT_EQ(DefaultOf(bs, "robust.max_iterations"), RobustParams{}.max_iterations);
   EXPECT_EQ(DefaultOf(bs, "gap_curvature_weight"), BSplineParams{}.gap_curvature_weight);
 

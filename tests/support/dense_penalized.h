@@ -21,7 +21,8 @@ inline Eigen::MatrixXd DifferenceMatrix(int64_t n, int d) {
 
 // argmin_c |W^1/2 (y - B c)|^2 + lambda |D c|^2, w = 0 where y is NaN and 1 elsewhere, as the
 // least-squares problem [W^1/2 B; lambda^1/2 D] c ~ [W^1/2 y; 0].
-inline Eigen::VectorXd DensePenalizedLeastSquares(const Eigen::MatrixXd& b, const Eigen::VectorXd& y,
+inline Eigen::VectorXd DensePenalizedLeastSquares(const Eigen::MatrixXd& b,
+                                                  const Eigen::VectorXd& y,
                                                   const Eigen::MatrixXd& d, double lambda) {
   const int64_t n = y.size();
   Eigen::MatrixXd stacked = Eigen::MatrixXd::Zero(n + d.rows(), b.cols());

@@ -27,11 +27,11 @@ inline bool UnderCi() {
 
 // Resolves `relative` under the shared folder into `var`; when it is missing the test is
 // skipped, except under CI (CI=true), where missing shared data is a failure.
-#define SMOOTHD_REQUIRE_SHARED(var, relative)                                          \
-  const std::filesystem::path var = ::smoothd::testing::SharedDir() / (relative);      \
-  if (!std::filesystem::exists(var)) {                                                 \
-    if (::smoothd::testing::UnderCi()) FAIL() << "missing shared data: " << var;       \
-    GTEST_SKIP() << "shared data not found: " << var << " (set SMOOTHD_SHARED)";       \
+#define SMOOTHD_REQUIRE_SHARED(var, relative)                                     \
+  const std::filesystem::path var = ::smoothd::testing::SharedDir() / (relative); \
+  if (!std::filesystem::exists(var)) {                                            \
+    if (::smoothd::testing::UnderCi()) FAIL() << "missing shared data: " << var;  \
+    GTEST_SKIP() << "shared data not found: " << var << " (set SMOOTHD_SHARED)";  \
   }
 
 #endif  // SMOOTHD_TESTS_SUPPORT_SHARED_DATA_H_

@@ -9,10 +9,11 @@
 //
 // Raw clip format (the script writes and reads the same one), native little-endian:
 //   int64 frames, int64 channels, float64 frame rate (Hz): a 24-byte header, then
-//   frames x channels float64, frame-major (sample (f, c) at f * channels + c), as core/clip.h.
+//   frames x channels float64, frame-major (sample (f, c) at f * channels + c), as
+//   core/signal/clip.h.
 // Defaults: degree 3, control points max(degree + 1, frames / 10), as bench/core_bench.cc.
-// Knots and times follow core/bspline_basis.h: t_f = f / rate, T = (frames - 1) / rate, knots
-// np.r_[[0] * p, np.linspace(0, T, m - p + 1), [T] * p].
+// Knots and times follow core/spline/bspline_basis.h: t_f = f / rate, T = (frames - 1) / rate,
+// knots np.r_[[0] * p, np.linspace(0, T, m - p + 1), [T] * p].
 #include <sys/resource.h>
 #include <time.h>
 
@@ -31,8 +32,8 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/strings/str_format.h"
-#include "core/bspline_fit.h"
-#include "core/clip.h"
+#include "core/signal/clip.h"
+#include "core/spline/bspline_fit.h"
 
 namespace smoothd {
 namespace {

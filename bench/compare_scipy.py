@@ -10,7 +10,7 @@ the same file, the same number of repeats; checks that the two outputs agree to 
     /usr/bin/python3 bench/compare_scipy.py [--binary build/bench/bspline_file_bench]
         [--quick] [--sizes 10000,100000] [--repeat R] [--rounds K] [--json PATH] [--svg PATH]
 
-Same problem on both sides (core/bspline_basis.h): degree p = 3, m = max(4, frames // 10)
+Same problem on both sides (core/spline/bspline_basis.h): degree p = 3, m = max(4, frames // 10)
 control points, t_f = f / rate, T = (frames - 1) / rate, knots
 np.r_[[0] * 3, np.linspace(0, T, m - 2), [T] * 3]. Both sides run on one thread:
 OMP_NUM_THREADS = OPENBLAS_NUM_THREADS = 1 for both processes; the scipy process also runs
@@ -174,7 +174,7 @@ def scipy_worker(args):
         out = None  # Each run allocates its output, as smoothd's does.
         cpu_start = time.process_time()
         start = time.perf_counter()
-        x = np.arange(frames, dtype=np.float64) / rate  # t_f = f / rate, as core/clip.h.
+        x = np.arange(frames, dtype=np.float64) / rate  # t_f = f / rate, as core/signal/clip.h.
         end = (frames - 1) / rate
         knots = np.r_[[0.0] * DEGREE, np.linspace(0.0, end, m - DEGREE + 1), [end] * DEGREE]
         spline = make_lsq_spline(x, y, knots, k=DEGREE)

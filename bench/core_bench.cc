@@ -14,11 +14,11 @@
 #include "Eigen/SparseCore"
 #include "bench/mocap_like_clip.h"
 #include "benchmark/benchmark.h"
-#include "core/band_ldlt.h"
-#include "core/bspline_fit.h"
-#include "core/kalman.h"
-#include "core/metrics.h"
-#include "core/moving_average.h"
+#include "core/filters/kalman.h"
+#include "core/filters/moving_average.h"
+#include "core/linalg/band_ldlt.h"
+#include "core/signal/metrics.h"
+#include "core/spline/bspline_fit.h"
 
 namespace smoothd {
 namespace {
@@ -78,7 +78,7 @@ void BM_MovingAverage(benchmark::State& state) {
       state.range(2) ? MovingAverageWindow::kCentered : MovingAverageWindow::kTrailing,
       MovingAverageConvention::kTextbook};
   for (auto _ : state) {
-    absl::StatusOr<FrameMatrix> out = MovingAverage(ClipView::Of(clip, kRate), params);
+    absl::StatusOr<FrameMatrix> out = FilterMovingAverage(ClipView::Of(clip, kRate), params);
     benchmark::DoNotOptimize(out->data());
   }
   state.SetItemsProcessed(state.iterations() * frames * channels);
@@ -90,7 +90,7 @@ void BM_Kalman(benchmark::State& state) {
   KalmanParams params;
   params.convention = state.range(1) ? KalmanConvention::kPaper : KalmanConvention::kTextbook;
   for (auto _ : state) {
-    absl::StatusOr<FrameMatrix> out = KalmanFilterClip(ClipView::Of(clip, kRate), params);
+    absl::StatusOr<FrameMatrix> out = FilterKalman(ClipView::Of(clip, kRate), params);
     benchmark::DoNotOptimize(out->data());
   }
   state.SetItemsProcessed(state.iterations() * frames * channels);
@@ -107,7 +107,7 @@ void BM_Metrics(benchmark::State& state) {
 }
 
 // The B-spline's band solve, side by side: Eigen's SimplicialLDLT (natural ordering, dense
-// column-major right-hand sides) against core/band_ldlt.h on row-major ones, as the fit uses
+// column-major right-hand sides) against core/linalg/band_ldlt.h on row-major ones, as the fit uses
 // them. Args: control points, channels (right-hand sides); p = 3.
 std::vector<double> SpdBand(int64_t m, int w) {
   std::vector<double> band(static_cast<size_t>(m * (w + 1)), 0.1);

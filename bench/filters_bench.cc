@@ -13,15 +13,15 @@
 
 #include "bench/mocap_like_clip.h"
 #include "benchmark/benchmark.h"
-#include "core/bspline_auto.h"
-#include "core/bspline_fit.h"
-#include "core/bspline_robust.h"
-#include "core/butterworth.h"
-#include "core/kalman_cv.h"
-#include "core/one_euro.h"
-#include "core/pspline.h"
-#include "core/savitzky_golay.h"
-#include "core/whittaker.h"
+#include "core/filters/butterworth.h"
+#include "core/filters/kalman_cv.h"
+#include "core/filters/one_euro.h"
+#include "core/filters/savitzky_golay.h"
+#include "core/penalized/pspline.h"
+#include "core/penalized/whittaker.h"
+#include "core/spline/bspline_auto.h"
+#include "core/spline/bspline_fit.h"
+#include "core/spline/bspline_robust.h"
 
 namespace smoothd {
 namespace {
@@ -77,27 +77,27 @@ void BM_BSplineRobustHuber(benchmark::State& state) {
   Run(state, [](const ClipView& v) { return FitBSplineRobust(v, PaperSpline(v.frames), {}); });
 }
 void BM_PSplineGcv(benchmark::State& state) {
-  Run(state, [](const ClipView& v) { return PSplineFit(v, PSplineParams{}); });
+  Run(state, [](const ClipView& v) { return FitPSpline(v, PSplineParams{}); });
 }
 void BM_WhittakerGcv(benchmark::State& state) {
-  Run(state, [](const ClipView& v) { return WhittakerSmooth(v, WhittakerParams{}); });
+  Run(state, [](const ClipView& v) { return FitWhittaker(v, WhittakerParams{}); });
 }
 void BM_WhittakerFixedLambda(benchmark::State& state) {
   WhittakerParams p;
   p.lambda = 1e4;
-  Run(state, [&](const ClipView& v) { return WhittakerSmooth(v, p); });
+  Run(state, [&](const ClipView& v) { return FitWhittaker(v, p); });
 }
 void BM_Butterworth(benchmark::State& state) {
-  Run(state, [](const ClipView& v) { return ButterworthFiltFilt(v, ButterworthParams{}); });
+  Run(state, [](const ClipView& v) { return FilterButterworth(v, ButterworthParams{}); });
 }
 void BM_SavitzkyGolay(benchmark::State& state) {
-  Run(state, [](const ClipView& v) { return SavitzkyGolay(v, SavitzkyGolayParams{}); });
+  Run(state, [](const ClipView& v) { return FilterSavitzkyGolay(v, SavitzkyGolayParams{}); });
 }
 void BM_OneEuro(benchmark::State& state) {
-  Run(state, [](const ClipView& v) { return OneEuroFilterClip(v, OneEuroParams{}); });
+  Run(state, [](const ClipView& v) { return FilterOneEuro(v, OneEuroParams{}); });
 }
 void BM_ConstantVelocityRts(benchmark::State& state) {
-  Run(state, [](const ClipView& v) { return RtsSmoothClip(v, ConstantVelocityParams{}); });
+  Run(state, [](const ClipView& v) { return FitConstantVelocity(v, ConstantVelocityParams{}); });
 }
 
 // 100 s and about 14 min of 120 Hz capture.

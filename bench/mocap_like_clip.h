@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <random>
 
-#include "core/clip.h"
+#include "core/signal/clip.h"
 
 namespace smoothd {
 

@@ -8,7 +8,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
-#include "core/angles.h"
+#include "core/signal/angles.h"
 #include "server/metrics_proto.h"
 #include "server/offline_filter.h"
 #include "server/status.h"

@@ -2,7 +2,7 @@
 #ifndef SMOOTHD_SERVER_METRICS_PROTO_H_
 #define SMOOTHD_SERVER_METRICS_PROTO_H_
 
-#include "core/metrics.h"
+#include "core/signal/metrics.h"
 #include "smoothd/v1/smoothd.pb.h"
 
 namespace smoothd::server {

@@ -4,7 +4,7 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
-#include "core/gaps.h"
+#include "core/signal/gaps.h"
 #include "server/status.h"
 
 namespace smoothd::server {
@@ -64,13 +64,13 @@ absl::StatusOr<OfflineResult> RunOffline(const ResolvedFilter& filter, const Cli
       result.output = clip.matrix();
       break;
     case FilterKind::kMovingAverage: {
-      absl::StatusOr<FrameMatrix> out = MovingAverage(clip, filter.moving_average);
+      absl::StatusOr<FrameMatrix> out = FilterMovingAverage(clip, filter.moving_average);
       if (!out.ok()) return fail(out.status());
       result.output = *std::move(out);
       break;
     }
     case FilterKind::kKalman: {
-      absl::StatusOr<FrameMatrix> out = KalmanFilterClip(clip, filter.kalman);
+      absl::StatusOr<FrameMatrix> out = FilterKalman(clip, filter.kalman);
       if (!out.ok()) return fail(out.status());
       result.output = *std::move(out);
       break;
@@ -78,7 +78,7 @@ absl::StatusOr<OfflineResult> RunOffline(const ResolvedFilter& filter, const Cli
     case FilterKind::kBSpline: {
       gaps_reported = true;
       if (filter.auto_control_points.has_value()) {
-        absl::StatusOr<AutoBSplineFit> fit =
+        absl::StatusOr<BSplineAutoFit> fit =
             FitBSplineAuto(clip, filter.bspline, *filter.auto_control_points);
         if (!fit.ok()) return fail(fit.status());
         const bool gcv = filter.auto_control_points->criterion == ControlPointCriterion::kGcv;
@@ -91,7 +91,7 @@ absl::StatusOr<OfflineResult> RunOffline(const ResolvedFilter& filter, const Cli
           result.channel_curves.push_back(std::move(fit->channels[k].curve));
         }
       } else if (filter.robust.has_value()) {
-        absl::StatusOr<RobustBSplineFit> fit =
+        absl::StatusOr<BSplineRobustFit> fit =
             FitBSplineRobust(clip, filter.bspline, *filter.robust);
         if (!fit.ok()) return fail(fit.status());
         for (size_t k = 0; k < fit->channels.size(); ++k) {
@@ -112,7 +112,7 @@ absl::StatusOr<OfflineResult> RunOffline(const ResolvedFilter& filter, const Cli
       break;
     }
     case FilterKind::kPSpline: {
-      absl::StatusOr<PSplineSmooth> fit = PSplineFit(clip, filter.pspline);
+      absl::StatusOr<PSplineFit> fit = FitPSpline(clip, filter.pspline);
       if (!fit.ok()) return fail(fit.status());
       for (size_t k = 0; k < result.reports.size(); ++k) {
         v1::ChannelResult& r = result.reports[k];
@@ -129,7 +129,7 @@ absl::StatusOr<OfflineResult> RunOffline(const ResolvedFilter& filter, const Cli
       break;
     }
     case FilterKind::kWhittaker: {
-      absl::StatusOr<PenalizedSmooth> fit = WhittakerSmooth(clip, filter.whittaker);
+      absl::StatusOr<WhittakerFit> fit = FitWhittaker(clip, filter.whittaker);
       if (!fit.ok()) return fail(fit.status());
       for (size_t k = 0; k < result.reports.size(); ++k) {
         v1::ChannelResult& r = result.reports[k];
@@ -145,31 +145,31 @@ absl::StatusOr<OfflineResult> RunOffline(const ResolvedFilter& filter, const Cli
       break;
     }
     case FilterKind::kButterworth: {
-      absl::StatusOr<FrameMatrix> out = ButterworthFiltFilt(clip, filter.butterworth);
+      absl::StatusOr<FrameMatrix> out = FilterButterworth(clip, filter.butterworth);
       if (!out.ok()) return fail(out.status());
       result.output = *std::move(out);
       break;
     }
     case FilterKind::kSavitzkyGolay: {
-      absl::StatusOr<FrameMatrix> out = SavitzkyGolay(clip, filter.savitzky_golay);
+      absl::StatusOr<FrameMatrix> out = FilterSavitzkyGolay(clip, filter.savitzky_golay);
       if (!out.ok()) return fail(out.status());
       result.output = *std::move(out);
       break;
     }
     case FilterKind::kOneEuro: {
-      absl::StatusOr<FrameMatrix> out = OneEuroFilterClip(clip, filter.one_euro);
+      absl::StatusOr<FrameMatrix> out = FilterOneEuro(clip, filter.one_euro);
       if (!out.ok()) return fail(out.status());
       result.output = *std::move(out);
       break;
     }
     case FilterKind::kConstantVelocity: {
       if (filter.forward_only) {
-        absl::StatusOr<FrameMatrix> out =
-            ConstantVelocityFilterClip(clip, filter.constant_velocity);
+        absl::StatusOr<FrameMatrix> out = FilterConstantVelocity(clip, filter.constant_velocity);
         if (!out.ok()) return fail(out.status());
         result.output = *std::move(out);
       } else {
-        absl::StatusOr<RtsResult> out = RtsSmoothClip(clip, filter.constant_velocity);
+        absl::StatusOr<ConstantVelocityFit> out =
+            FitConstantVelocity(clip, filter.constant_velocity);
         if (!out.ok()) return fail(out.status());
         result.output = std::move(out->position);
       }

@@ -9,9 +9,9 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
-#include "core/bspline_curve.h"
-#include "core/bspline_fit.h"
-#include "core/clip.h"
+#include "core/signal/clip.h"
+#include "core/spline/bspline_curve.h"
+#include "core/spline/bspline_fit.h"
 #include "server/filter_spec.h"
 #include "smoothd/v1/smoothd.pb.h"
 

@@ -10,12 +10,12 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
-#include "core/angles.h"
-#include "core/kalman.h"
-#include "core/kalman_cv.h"
-#include "core/metrics.h"
-#include "core/moving_average.h"
-#include "core/one_euro.h"
+#include "core/filters/kalman.h"
+#include "core/filters/kalman_cv.h"
+#include "core/filters/moving_average.h"
+#include "core/filters/one_euro.h"
+#include "core/signal/angles.h"
+#include "core/signal/metrics.h"
 #include "server/channel_plan.h"
 #include "server/limits.h"
 #include "smoothd/v1/smoothd.pb.h"

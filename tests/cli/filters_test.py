@@ -113,7 +113,7 @@ class FiltersTest(CliTestCase):
             score = score_of(y, z, h)
             self.assertAlmostEqual(r["auto_choice"]["score"], score, delta=1e-6 * score,
                                    msg=what)
-            # The search stops within 1e-3 decades of the minimum (core/lambda_search.h): 0.04
+            # The search stops within 1e-3 decades of the minimum (core/penalized/lambda_search.h): 0.04
             # decades either side the criterion is higher.
             for other in (lam * 1.1, lam / 1.1):
                 z2, h2 = ref.whittaker(y, other)

@@ -5,7 +5,7 @@ code).
 - B-spline: scipy.interpolate.make_lsq_spline, knots clamped and uniform in time, sample f at
   t = f / rate (the contract: smoothd.proto, message BSpline).
 - Moving averages: the textbook definitions with windows truncated at the edges (MATLAB's
-  movmean, pandas' rolling(min_periods=1); core/moving_average.h, kTextbook).
+  movmean, pandas' rolling(min_periods=1); core/filters/moving_average.h, kTextbook).
 - Kalman: the textbook scalar recursion of the paper's Eqs. 6-8 with process noise q.
 - SM1, SM2: the paper's Eqs. 9 and 11.
 - The filters beyond the paper, from the definitions smoothd.proto gives them: Butterworth as

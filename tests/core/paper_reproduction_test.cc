@@ -3,10 +3,10 @@
 // paper's Tables 4-7 (SM10 = 216.45, SM20 = 258.55 for channel 3).
 #include <vector>
 
-#include "core/bspline_fit.h"
-#include "core/kalman.h"
-#include "core/metrics.h"
-#include "core/moving_average.h"
+#include "core/filters/kalman.h"
+#include "core/filters/moving_average.h"
+#include "core/signal/metrics.h"
+#include "core/spline/bspline_fit.h"
 #include "gtest/gtest.h"
 #include "tests/support/amc.h"
 #include "tests/support/shared_data.h"
@@ -32,7 +32,7 @@ class PaperClipTest : public ::testing::Test {
 
   ChannelMetrics PaperMovingAverage(MovingAverageWindow type, int window) const {
     MovingAverageParams params{window, type, MovingAverageConvention::kPaper};
-    absl::StatusOr<FrameMatrix> out = MovingAverage(ClipView::Of(clip_, 120.0), params);
+    absl::StatusOr<FrameMatrix> out = FilterMovingAverage(ClipView::Of(clip_, 120.0), params);
     EXPECT_TRUE(out.ok()) << out.status();
     return MetricsOf(*out);
   }
@@ -41,7 +41,7 @@ class PaperClipTest : public ::testing::Test {
     KalmanParams params;
     params.measurement_error = measurement_error;
     params.convention = KalmanConvention::kPaper;
-    absl::StatusOr<FrameMatrix> out = KalmanFilterClip(ClipView::Of(clip_, 120.0), params);
+    absl::StatusOr<FrameMatrix> out = FilterKalman(ClipView::Of(clip_, 120.0), params);
     EXPECT_TRUE(out.ok()) << out.status();
     return MetricsOf(*out);
   }
@@ -103,7 +103,7 @@ TEST_F(PaperClipTest, TextbookFiltersMatchNumpyOnThePapersClip) {
   for (const Row& row : rows) {
     SCOPED_TRACE(::testing::Message() << "window " << row.window);
     MovingAverageParams params{row.window, row.type, MovingAverageConvention::kTextbook};
-    absl::StatusOr<FrameMatrix> out = MovingAverage(ClipView::Of(clip_, 120.0), params);
+    absl::StatusOr<FrameMatrix> out = FilterMovingAverage(ClipView::Of(clip_, 120.0), params);
     ASSERT_TRUE(out.ok()) << out.status();
     const ChannelMetrics m = MetricsOf(*out);
     EXPECT_NEAR(m.sm1_after, row.sm1, 1e-6);
@@ -117,7 +117,7 @@ TEST_F(PaperClipTest, TextbookFiltersMatchNumpyOnThePapersClip) {
     SCOPED_TRACE(::testing::Message() << "Emea " << emea);
     KalmanParams params;
     params.measurement_error = emea;
-    absl::StatusOr<FrameMatrix> out = KalmanFilterClip(ClipView::Of(clip_, 120.0), params);
+    absl::StatusOr<FrameMatrix> out = FilterKalman(ClipView::Of(clip_, 120.0), params);
     ASSERT_TRUE(out.ok()) << out.status();
     const ChannelMetrics m = MetricsOf(*out);
     EXPECT_NEAR(m.sm1_after, expected.first, 1e-6);

@@ -14,7 +14,8 @@ set(fuzz_flags -fsanitize=${SMOOTHD_FUZZ_SANITIZERS} -fno-sanitize-recover=undef
 # The libraries under test get libFuzzer's coverage instrumentation (and the sanitizers), or
 # the fuzzer would see only the targets' own code. Whatever else links them (smoothd, the
 # tests) then links the sanitizer runtimes too, through the INTERFACE link options.
-foreach(lib smoothd_core smoothd_server_lib smoothd_formats)
+get_property(core_layers GLOBAL PROPERTY SMOOTHD_CORE_LAYERS)
+foreach(lib ${core_layers} smoothd_server_lib smoothd_formats)
   target_compile_options(${lib} PRIVATE -fsanitize=fuzzer-no-link ${fuzz_flags})
   target_link_options(${lib} INTERFACE -fsanitize=${SMOOTHD_FUZZ_SANITIZERS})
 endforeach()

@@ -1,7 +1,7 @@
-// The numerical core's filters beyond the paper on random parameters and data: ButterworthFiltFilt,
-// SavitzkyGolay, WhittakerSmooth, PSplineFit, FitBSplineAuto, FitBSplineRobust,
-// OneEuroFilter(Clip), ConstantVelocityKalman / ConstantVelocityFilterClip / RtsSmoothClip, and the
-// angle unwrapping (UnwrapDegrees, RewrapDegrees, AngleUnwrapper, TurnLog). Each must return a
+// The numerical core's filters beyond the paper on random parameters and data: FilterButterworth,
+// SavitzkyGolay, FitWhittaker, FitPSpline, FitBSplineAuto, FitBSplineRobust,
+// OneEuroFilter(Clip), ConstantVelocityKalman / FilterConstantVelocity / FitConstantVelocity, and
+// the angle unwrapping (UnwrapDegrees, RewrapDegrees, AngleUnwrapper, TurnLog). Each must return a
 // Status for any input, and when it succeeds the result must keep the properties its header
 // promises:
 //   - the output has the clip's shape, per-channel reports one entry a channel;
@@ -32,19 +32,19 @@
 
 #include "absl/status/statusor.h"
 #include "absl/strings/str_cat.h"
-#include "core/angles.h"
-#include "core/bspline_auto.h"
-#include "core/bspline_fit.h"
-#include "core/bspline_robust.h"
-#include "core/butterworth.h"
-#include "core/clip.h"
-#include "core/gaps.h"
-#include "core/kalman_cv.h"
-#include "core/lambda_search.h"
-#include "core/one_euro.h"
-#include "core/pspline.h"
-#include "core/savitzky_golay.h"
-#include "core/whittaker.h"
+#include "core/filters/butterworth.h"
+#include "core/filters/kalman_cv.h"
+#include "core/filters/one_euro.h"
+#include "core/filters/savitzky_golay.h"
+#include "core/penalized/lambda_search.h"
+#include "core/penalized/pspline.h"
+#include "core/penalized/whittaker.h"
+#include "core/signal/angles.h"
+#include "core/signal/clip.h"
+#include "core/signal/gaps.h"
+#include "core/spline/bspline_auto.h"
+#include "core/spline/bspline_fit.h"
+#include "core/spline/bspline_robust.h"
 #include "tests/fuzz/fuzz_util.h"
 
 namespace smoothd::fuzz {
@@ -191,7 +191,7 @@ void FuzzButterworth(FuzzedDataProvider& in, const Clip& clip) {
     params.cutoff_hz =
         Special(in, 0.0, clip.frame_rate > 0.0 && clip.frame_rate <= 1e4 ? clip.frame_rate : 1e4);
   }
-  const absl::StatusOr<FrameMatrix> out = ButterworthFiltFilt(clip.view(), params);
+  const absl::StatusOr<FrameMatrix> out = FilterButterworth(clip.view(), params);
   if (!out.ok()) return;
   const std::string where = absl::StrCat("butterworth{order=", params.order,
                                          " cutoff=", params.cutoff_hz, "} ", clip.Describe(), ": ");
@@ -232,7 +232,7 @@ void FuzzSavitzkyGolay(FuzzedDataProvider& in, const Clip& clip) {
       in.ConsumeIntegralInRange<int>(-1, static_cast<int>(std::min<int64_t>(clip.frames, 61)) + 2);
   params.polyorder = in.ConsumeIntegralInRange<int>(-1, SavitzkyGolayParams::kMaxPolyorder + 1);
   const int derivative = in.ConsumeIntegralInRange<int>(-1, std::max(0, params.polyorder) + 1);
-  const absl::StatusOr<FrameMatrix> out = SavitzkyGolay(clip.view(), params, derivative);
+  const absl::StatusOr<FrameMatrix> out = FilterSavitzkyGolay(clip.view(), params, derivative);
   if (!out.ok()) return;
   const std::string where =
       absl::StrCat("savgol{window=", params.window, " polyorder=", params.polyorder,
@@ -297,7 +297,7 @@ void FuzzWhittaker(FuzzedDataProvider& in, const Clip& clip) {
   params.order = in.ConsumeIntegralInRange<int>(0, kMaxDifferenceOrder + 1);
   params.lambda = MaybeLambda(in);
   params.criterion = Criterion(in);
-  const absl::StatusOr<PenalizedSmooth> out = WhittakerSmooth(clip.view(), params);
+  const absl::StatusOr<WhittakerFit> out = FitWhittaker(clip.view(), params);
   if (!out.ok()) return;
   const std::string where =
       absl::StrCat("whittaker{d=", params.order,
@@ -347,7 +347,7 @@ void FuzzPSpline(FuzzedDataProvider& in, const Clip& clip) {
   params.penalty_order = in.ConsumeIntegralInRange<int>(0, kMaxDifferenceOrder + 1);
   params.lambda = MaybeLambda(in);
   params.criterion = Criterion(in);
-  const absl::StatusOr<PSplineSmooth> out = PSplineFit(clip.view(), params);
+  const absl::StatusOr<PSplineFit> out = FitPSpline(clip.view(), params);
   if (!out.ok()) return;
   const std::string where = absl::StrCat(
       "pspline{p=", params.degree, " m=", params.control_points, " d=", params.penalty_order,
@@ -419,7 +419,7 @@ void FuzzBSplineAuto(FuzzedDataProvider& in, const Clip& clip) {
     params.min_control_points = in.ConsumeIntegralInRange<int64_t>(-1, clip.frames + 2);
   if (in.ConsumeBool())
     params.max_control_points = in.ConsumeIntegralInRange<int64_t>(-1, clip.frames + 2);
-  const absl::StatusOr<AutoBSplineFit> fit = FitBSplineAuto(clip.view(), base, params);
+  const absl::StatusOr<BSplineAutoFit> fit = FitBSplineAuto(clip.view(), base, params);
   if (!fit.ok()) return;
   const std::string where = absl::StrCat(
       "bspline_auto{", params.criterion == ControlPointCriterion::kGcv ? "gcv" : "sm1_band",
@@ -481,7 +481,7 @@ void FuzzBSplineRobust(FuzzedDataProvider& in, const Clip& clip) {
                               ? RobustParams::kMaxIterations
                               : in.ConsumeIntegralInRange<int>(1, 40);
   if (in.ConsumeBool()) robust.tolerance = Special(in, 1e-12, 0.5);
-  const absl::StatusOr<RobustBSplineFit> fit = FitBSplineRobust(clip.view(), params, robust);
+  const absl::StatusOr<BSplineRobustFit> fit = FitBSplineRobust(clip.view(), params, robust);
   if (!fit.ok()) return;
   const std::string where =
       absl::StrCat("bspline_robust{", robust.loss == RobustLoss::kHuber ? "huber" : "tukey",
@@ -543,7 +543,7 @@ void FuzzOneEuro(FuzzedDataProvider& in, const Clip& clip) {
   if (in.ConsumeBool()) params.d_cutoff = Positive(in, -3, 3);
   const bool own_times = in.ConsumeBool();  // Timestamps of the stream's own (else f / rate).
   const int64_t restore_at = in.ConsumeIntegralInRange<int64_t>(0, clip.frames);
-  const absl::StatusOr<FrameMatrix> out = OneEuroFilterClip(clip.view(), params);
+  const absl::StatusOr<FrameMatrix> out = FilterOneEuro(clip.view(), params);
   const std::string where = absl::StrCat("one_euro{min_cutoff=", params.min_cutoff,
                                          " beta=", params.beta, " d_cutoff=", params.d_cutoff, "} ",
                                          own_times ? "own times " : "", clip.Describe(), ": ");
@@ -640,7 +640,7 @@ std::string CvWhere(const char* what, const ConstantVelocityParams& p, const Cli
 void FuzzConstantVelocity(FuzzedDataProvider& in, const Clip& clip) {
   const ConstantVelocityParams params = CvParams(in);
   const int64_t restore_at = in.ConsumeIntegralInRange<int64_t>(0, clip.frames);
-  const absl::StatusOr<FrameMatrix> out = ConstantVelocityFilterClip(clip.view(), params);
+  const absl::StatusOr<FrameMatrix> out = FilterConstantVelocity(clip.view(), params);
   if (!out.ok()) return;
   const std::string where = CvWhere("constant_velocity", params, clip);
   SMOOTHD_FUZZ_CHECK(out->rows() == clip.frames && out->cols() == clip.channels, where);
@@ -710,7 +710,7 @@ void FuzzConstantVelocity(FuzzedDataProvider& in, const Clip& clip) {
 
 void FuzzRts(FuzzedDataProvider& in, const Clip& clip) {
   const ConstantVelocityParams params = CvParams(in);
-  const absl::StatusOr<RtsResult> out = RtsSmoothClip(clip.view(), params);
+  const absl::StatusOr<ConstantVelocityFit> out = FitConstantVelocity(clip.view(), params);
   if (!out.ok()) return;
   const std::string where = CvWhere("rts", params, clip);
   SMOOTHD_FUZZ_CHECK(out->position.rows() == clip.frames && out->position.cols() == clip.channels &&

@@ -1,5 +1,5 @@
 // The numerical core on random parameters and data: FitBSpline and BSplineAccumulator,
-// MovingAverage and TrailingMovingAverage, KalmanFilterClip and ScalarKalman, ComputeMetrics.
+// MovingAverage and TrailingMovingAverage, FilterKalman and ScalarKalman, ComputeMetrics.
 // Each must return a Status for any input, and when it succeeds the result must keep the
 // properties the headers promise:
 //   - the output has the clip's shape;
@@ -25,11 +25,11 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/str_cat.h"
 #include "absl/types/span.h"
-#include "core/bspline_fit.h"
-#include "core/clip.h"
-#include "core/kalman.h"
-#include "core/metrics.h"
-#include "core/moving_average.h"
+#include "core/filters/kalman.h"
+#include "core/filters/moving_average.h"
+#include "core/signal/clip.h"
+#include "core/signal/metrics.h"
+#include "core/spline/bspline_fit.h"
 #include "tests/fuzz/fuzz_util.h"
 
 namespace smoothd::fuzz {
@@ -169,7 +169,7 @@ void FuzzMovingAverage(FuzzedDataProvider& in, const Clip& clip) {
   params.type = in.ConsumeBool() ? MovingAverageWindow::kTrailing : MovingAverageWindow::kCentered;
   params.convention =
       in.ConsumeBool() ? MovingAverageConvention::kPaper : MovingAverageConvention::kTextbook;
-  const absl::StatusOr<FrameMatrix> out = MovingAverage(clip.view(), params);
+  const absl::StatusOr<FrameMatrix> out = FilterMovingAverage(clip.view(), params);
   if (!out.ok()) return;
   SMOOTHD_FUZZ_CHECK(out->rows() == clip.frames && out->cols() == clip.channels, "");
   const bool textbook_trailing = params.type == MovingAverageWindow::kTrailing &&
@@ -205,7 +205,7 @@ void FuzzKalman(FuzzedDataProvider& in, const Clip& clip) {
   if (in.ConsumeBool()) params.adaptive_process_noise = Special(in, 0.0, 1.0);
   params.initial_estimate = MaybeSpecial(in, -1e3, 1e3);
   params.convention = in.ConsumeBool() ? KalmanConvention::kPaper : KalmanConvention::kTextbook;
-  const absl::StatusOr<FrameMatrix> out = KalmanFilterClip(clip.view(), params);
+  const absl::StatusOr<FrameMatrix> out = FilterKalman(clip.view(), params);
   if (!out.ok()) return;
   const std::string where = absl::StrCat(
       "kalman{Emea=", params.measurement_error, " Eest0=",

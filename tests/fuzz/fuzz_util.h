@@ -92,7 +92,7 @@ inline bool SameSample(double a, double b) { return (std::isnan(a) && std::isnan
 
 // The core targets' inputs, drawn from the fuzzer's bytes (fuzz_core_fits, fuzz_core_filters).
 // The byte consumption is part of the committed seeds' meaning: changing it changes what every
-// seed tests. Only for targets that include core/clip.h first: the readers' targets link
+// seed tests. Only for targets that include core/signal/clip.h first: the readers' targets link
 // smoothd_formats, which does not pass Eigen's include path on.
 #ifdef SMOOTHD_CORE_CLIP_H_
 constexpr double kInf = std::numeric_limits<double>::infinity();

@@ -5,8 +5,8 @@ Run with Debian's interpreter (it has numpy and scipy), from anywhere:
 
     /usr/bin/python3 tests/reference/gen_bspline_reference.py
 
-Every fit is scipy.interpolate.make_lsq_spline on smoothd's conventions (core/bspline_basis.h,
-core/clip.h): frame f at t_f = f / 120 s, clamped uniform knots
+Every fit is scipy.interpolate.make_lsq_spline on smoothd's conventions (core/spline/bspline_basis.h,
+core/signal/clip.h): frame f at t_f = f / 120 s, clamped uniform knots
 np.r_[[0] * p, np.linspace(0, t_end, m - p + 1), [t_end] * p] with t_end = (n - 1) / 120, a
 missing sample (NaN in smoothd) given weight 0 (its value replaced by 0, as scipy's docstring
 advises). Derivatives are BSpline.derivative(k), per second.

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Writes filters_scipy_reference.txt: scipy's Butterworth and Savitzky-Golay numbers for
-tests/core/butterworth_test.cc and tests/core/savitzky_golay_test.cc.
+tests/core/filters/butterworth_test.cc and tests/core/filters/savitzky_golay_test.cc.
 
 Run with Debian's interpreter (it has numpy and scipy), from anywhere:
 
@@ -9,12 +9,12 @@ Run with Debian's interpreter (it has numpy and scipy), from anywhere:
 Butterworth: (b, a) = scipy.signal.butter(order, cutoff_hz / (frame_rate / 2)) and every channel
 scipy.signal.filtfilt(b, a, x, axis=0) with its defaults (padtype='odd', padlen = 3 (order + 1)),
 or padlen = frames - 1 on a clip of no more frames than that (smoothd's edge rule). A missing
-sample (NaN) is filled first as smoothd does (core/gaps.h): np.interp over the valid samples,
+sample (NaN) is filled first as smoothd does (core/signal/gaps.h): np.interp over the valid samples,
 which is linear between them and constant beyond the first and last. Each case's comment gives
 scipy's own precision: its distance to the same filtfilt of the same (b, a) in 50-digit decimal
 arithmetic (odd extension, lfilter_zi's steady state solved exactly, both passes), so what is
 left is the double rounding of the (b, a) recursion, and of LAPACK's solve for lfilter_zi.
-Designs are kept inside smoothd's accepted cutoffs (core/butterworth.h:
+Designs are kept inside smoothd's accepted cutoffs (core/filters/butterworth.h:
 min(t, 1/t)^order >= 1e-6, t = tan(pi cutoff / frame_rate)).
 
 Savitzky-Golay: scipy.signal.savgol_filter(x, window, polyorder, deriv, delta=1/frame_rate,

@@ -1,11 +1,11 @@
 #!/usr/bin/python3
-"""Writes kalman_cv_reference.txt: scipy's numbers for tests/core/kalman_cv_test.cc.
+"""Writes kalman_cv_reference.txt: scipy's numbers for tests/core/filters/kalman_cv_test.cc.
 
 Run with Debian's interpreter (it has numpy and scipy), from anywhere:
 
     /usr/bin/python3 tests/reference/gen_kalman_cv_reference.py
 
-Two kinds of case, on smoothd's conventions (core/kalman_cv.h, core/clip.h: frame f at
+Two kinds of case, on smoothd's conventions (core/filters/kalman_cv.h, core/signal/clip.h: frame f at
 t_f = f / frame_rate, NaN = missing sample, R = measurement_noise^2, q = process_noise):
 
 * Smoothing splines. The RTS smoother of the constant-velocity model with a diffuse prior is the
@@ -47,7 +47,7 @@ HERE = pathlib.Path(__file__).resolve().parent
 SHARED = pathlib.Path(os.environ.get("SMOOTHD_SHARED") or HERE.parent.parent.parent / "shared")
 OUT = HERE / "kalman_cv_reference.txt"
 
-DEFAULT_SIGMA = 0.2   # core/kalman_cv.h, ConstantVelocityParams.
+DEFAULT_SIGMA = 0.2   # core/filters/kalman_cv.h, ConstantVelocityParams.
 DEFAULT_Q = 5e5
 REINSCH_CHECK = 1e-9  # scipy vs. the dense Reinsch solve, relative to max|y|.
 

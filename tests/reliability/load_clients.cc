@@ -7,7 +7,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "core/kalman.h"
+#include "core/filters/kalman.h"
 
 namespace smoothd::reliability {
 namespace {

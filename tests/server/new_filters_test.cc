@@ -5,18 +5,18 @@
 #include <string>
 #include <vector>
 
-#include "core/angles.h"
-#include "core/bspline_auto.h"
-#include "core/bspline_fit.h"
-#include "core/bspline_robust.h"
-#include "core/butterworth.h"
-#include "core/kalman.h"
-#include "core/kalman_cv.h"
-#include "core/moving_average.h"
-#include "core/one_euro.h"
-#include "core/pspline.h"
-#include "core/savitzky_golay.h"
-#include "core/whittaker.h"
+#include "core/filters/butterworth.h"
+#include "core/filters/kalman.h"
+#include "core/filters/kalman_cv.h"
+#include "core/filters/moving_average.h"
+#include "core/filters/one_euro.h"
+#include "core/filters/savitzky_golay.h"
+#include "core/penalized/pspline.h"
+#include "core/penalized/whittaker.h"
+#include "core/signal/angles.h"
+#include "core/spline/bspline_auto.h"
+#include "core/spline/bspline_fit.h"
+#include "core/spline/bspline_robust.h"
 #include "gtest/gtest.h"
 #include "tests/server/test_server.h"
 
@@ -55,7 +55,7 @@ TEST_F(NewFiltersTest, ButterworthIsCoreButterworthFiltFilt) {
   ButterworthParams params;
   params.order = 4;
   params.cutoff_hz = 8.0;
-  const FrameMatrix want = *ButterworthFiltFilt(View(clip), params);
+  const FrameMatrix want = *FilterButterworth(View(clip), params);
   EXPECT_TRUE(BitwiseEqual(call.samples(), Samples(want)));
   EXPECT_EQ(call.summary().results(0).filter(), "butterworth");
 }
@@ -69,7 +69,7 @@ TEST_F(NewFiltersTest, SavitzkyGolayIsCoreSavitzkyGolay) {
   SavitzkyGolayParams params;
   params.window = 15;
   params.polyorder = 2;
-  EXPECT_TRUE(BitwiseEqual(call.samples(), Samples(*SavitzkyGolay(View(clip), params))));
+  EXPECT_TRUE(BitwiseEqual(call.samples(), Samples(*FilterSavitzkyGolay(View(clip), params))));
 }
 
 TEST_F(NewFiltersTest, WhittakerReportsTheLambdaGcvChose) {
@@ -77,7 +77,7 @@ TEST_F(NewFiltersTest, WhittakerReportsTheLambdaGcvChose) {
   v1::FilterSpec spec;
   spec.mutable_whittaker();  // Defaults: order 2, lambda by GCV.
   const ClipCall call = Smooth(spec, clip);
-  const PenalizedSmooth want = *WhittakerSmooth(View(clip), WhittakerParams{});
+  const WhittakerFit want = *FitWhittaker(View(clip), WhittakerParams{});
   EXPECT_TRUE(BitwiseEqual(call.samples(), Samples(want.output)));
   for (int c = 0; c < 2; ++c) {
     const v1::ChannelResult& r = call.summary().results(c);
@@ -96,7 +96,7 @@ TEST_F(NewFiltersTest, PSplineWithFixedLambdaHasNoAutoChoiceAndGivesDerivatives)
   const ClipCall call = Smooth(spec, clip);
   PSplineParams params;
   params.lambda = 10.0;
-  const PSplineSmooth want = *PSplineFit(View(clip), params);
+  const PSplineFit want = *FitPSpline(View(clip), params);
   EXPECT_TRUE(
       BitwiseEqual(call.samples(), Samples(want.curve.EvaluateFrames(0, clip.rows(), kRate))));
   EXPECT_TRUE(
@@ -112,21 +112,21 @@ TEST_F(NewFiltersTest, OneEuroAndConstantVelocityOfflineAreTheirCoreClipFunction
   euro.mutable_one_euro()->set_beta(0.5);
   OneEuroParams euro_params;
   euro_params.beta = 0.5;
-  EXPECT_TRUE(BitwiseEqual(Smooth(euro, clip).samples(),
-                           Samples(*OneEuroFilterClip(View(clip), euro_params))));
+  EXPECT_TRUE(
+      BitwiseEqual(Smooth(euro, clip).samples(), Samples(*FilterOneEuro(View(clip), euro_params))));
 
   v1::FilterSpec rts;
   rts.mutable_constant_velocity();
   const ClipCall smoothed = Smooth(rts, clip);
-  EXPECT_TRUE(BitwiseEqual(smoothed.samples(),
-                           Samples(RtsSmoothClip(View(clip), ConstantVelocityParams{})->position)));
+  EXPECT_TRUE(
+      BitwiseEqual(smoothed.samples(),
+                   Samples(FitConstantVelocity(View(clip), ConstantVelocityParams{})->position)));
   EXPECT_EQ(smoothed.summary().results(0).gap_fill(), "smoother");
 
   v1::FilterSpec forward = rts;
   forward.mutable_constant_velocity()->set_forward_only(true);
-  EXPECT_TRUE(
-      BitwiseEqual(Smooth(forward, clip).samples(),
-                   Samples(*ConstantVelocityFilterClip(View(clip), ConstantVelocityParams{}))));
+  EXPECT_TRUE(BitwiseEqual(Smooth(forward, clip).samples(),
+                           Samples(*FilterConstantVelocity(View(clip), ConstantVelocityParams{}))));
 }
 
 TEST_F(NewFiltersTest, AutoControlPointsAreChosenAndReportedPerChannel) {
@@ -141,7 +141,7 @@ TEST_F(NewFiltersTest, AutoControlPointsAreChosenAndReportedPerChannel) {
     params.criterion = criterion == v1::CONTROL_POINT_CRITERION_GCV
                            ? ControlPointCriterion::kGcv
                            : ControlPointCriterion::kSm1Band;
-    const AutoBSplineFit want = *FitBSplineAuto(View(clip), BSplineParams{}, params);
+    const BSplineAutoFit want = *FitBSplineAuto(View(clip), BSplineParams{}, params);
     for (int c = 0; c < 3; ++c) {
       const v1::ChannelResult& r = call.summary().results(c);
       EXPECT_EQ(r.control_points(), want.channels[c].control_points) << c;
@@ -171,7 +171,7 @@ TEST_F(NewFiltersTest, RobustBSplineReportsTheSpikesItIgnored) {
   params.control_points = 40;
   RobustParams robust;
   robust.loss = RobustLoss::kTukey;
-  const RobustBSplineFit want = *FitBSplineRobust(View(clip), params, robust);
+  const BSplineRobustFit want = *FitBSplineRobust(View(clip), params, robust);
   EXPECT_TRUE(BitwiseEqual(call.samples(),
                            Samples(want.channels[0].curve.EvaluateFrames(0, clip.rows(), kRate))));
   const v1::RobustReport& r = call.summary().results(0).robust();

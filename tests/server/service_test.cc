@@ -8,18 +8,18 @@
 #include <string>
 #include <vector>
 
-#include "core/bspline_auto.h"
-#include "core/bspline_basis.h"
-#include "core/bspline_fit.h"
-#include "core/bspline_robust.h"
-#include "core/butterworth.h"
-#include "core/kalman.h"
-#include "core/kalman_cv.h"
-#include "core/moving_average.h"
-#include "core/one_euro.h"
-#include "core/pspline.h"
-#include "core/savitzky_golay.h"
-#include "core/whittaker.h"
+#include "core/filters/butterworth.h"
+#include "core/filters/kalman.h"
+#include "core/filters/kalman_cv.h"
+#include "core/filters/moving_average.h"
+#include "core/filters/one_euro.h"
+#include "core/filters/savitzky_golay.h"
+#include "core/penalized/pspline.h"
+#include "core/penalized/whittaker.h"
+#include "core/spline/bspline_auto.h"
+#include "core/spline/bspline_basis.h"
+#include "core/spline/bspline_fit.h"
+#include "core/spline/bspline_robust.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "gtest/gtest.h"
 #include "tests/server/test_server.h"
@@ -418,7 +418,7 @@ TEST(DrainTest, NewCallsGetUnavailableWhileAnOpenStreamKeepsWorking) {
   ASSERT_TRUE(open.Read(second));
   EXPECT_EQ(second.frames().sequence(), 2u);
   EXPECT_EQ(second.frames().timestamp(), 1.5);
-  absl::StatusOr<FrameMatrix> want = KalmanFilterClip(ClipView::Of(in, 120.0), KalmanParams{});
+  absl::StatusOr<FrameMatrix> want = FilterKalman(ClipView::Of(in, 120.0), KalmanParams{});
   ASSERT_TRUE(want.ok());
   std::vector<double> got(response.frames().samples().begin(), response.frames().samples().end());
   got.insert(got.end(), second.frames().samples().begin(), second.frames().samples().end());

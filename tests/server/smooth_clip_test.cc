@@ -8,10 +8,10 @@
 #include <string>
 #include <vector>
 
-#include "core/bspline_fit.h"
-#include "core/kalman.h"
-#include "core/metrics.h"
-#include "core/moving_average.h"
+#include "core/filters/kalman.h"
+#include "core/filters/moving_average.h"
+#include "core/signal/metrics.h"
+#include "core/spline/bspline_fit.h"
 #include "google/protobuf/io/coded_stream.h"
 #include "google/protobuf/io/zero_copy_stream_impl_lite.h"
 #include "gtest/gtest.h"
@@ -155,7 +155,7 @@ TEST_F(SmoothClipTest, MovingAverageEqualsCoreForEveryWindowAndConvention) {
     SCOPED_TRACE(c.name);
     const ClipCall call = RunClip(stub(), SimpleHeader(3, c.spec), in, 64);
     ASSERT_TRUE(call.status.ok()) << StatusText(call.status);
-    absl::StatusOr<FrameMatrix> want = MovingAverage(ClipView::Of(in, kRate), c.params);
+    absl::StatusOr<FrameMatrix> want = FilterMovingAverage(ClipView::Of(in, kRate), c.params);
     ASSERT_TRUE(want.ok()) << want.status();
     EXPECT_TRUE(BitwiseEqual(call.samples(), Samples(*want)));
     ExpectSummaryMatchesCore(call, in, *want, "moving_average");
@@ -198,7 +198,7 @@ TEST_F(SmoothClipTest, KalmanEqualsCoreForBothConventions) {
     SCOPED_TRACE(c.name);
     const ClipCall call = RunClip(stub(), SimpleHeader(3, c.spec), in, 33);
     ASSERT_TRUE(call.status.ok()) << StatusText(call.status);
-    absl::StatusOr<FrameMatrix> want = KalmanFilterClip(ClipView::Of(in, kRate), c.params);
+    absl::StatusOr<FrameMatrix> want = FilterKalman(ClipView::Of(in, kRate), c.params);
     ASSERT_TRUE(want.ok()) << want.status();
     EXPECT_TRUE(BitwiseEqual(call.samples(), Samples(*want)));
     ExpectSummaryMatchesCore(call, in, *want, "kalman");
@@ -392,7 +392,7 @@ TEST_F(SmoothClipTest, EmptyFrameChunksCarryNothing) {
   requests.push_back(FramesRequest({}));
   const ClipCall call = RunClipRequests(stub(), requests);
   ASSERT_TRUE(call.status.ok()) << StatusText(call.status);
-  absl::StatusOr<FrameMatrix> want = KalmanFilterClip(ClipView::Of(in, kRate), KalmanParams{});
+  absl::StatusOr<FrameMatrix> want = FilterKalman(ClipView::Of(in, kRate), KalmanParams{});
   ASSERT_TRUE(want.ok());
   EXPECT_TRUE(BitwiseEqual(call.samples(), Samples(*want)));
   EXPECT_EQ(call.summary().frames(), 10);
@@ -506,18 +506,18 @@ TEST_F(SmoothClipTest, OverridesApplyByNameAndKindNamesFirstThenTheLaterOne) {
     const FrameMatrix velocity = ToMatrix(call.velocity(), 240, 5);
 
     // Each channel against core on that channel alone (every filter here works per channel).
-    absl::StatusOr<FrameMatrix> a =
-        MovingAverage(ClipView::Of(Columns(in, {0}), kRate),
-                      {3, MovingAverageWindow::kTrailing, MovingAverageConvention::kTextbook});
+    absl::StatusOr<FrameMatrix> a = FilterMovingAverage(
+        ClipView::Of(Columns(in, {0}), kRate),
+        {3, MovingAverageWindow::kTrailing, MovingAverageConvention::kTextbook});
     BSplineParams bs;
     bs.control_points = 20;
     const CoreBSpline b = FitCore(Columns(in, {1}), bs);
-    absl::StatusOr<FrameMatrix> d =
-        MovingAverage(ClipView::Of(Columns(in, {3}), kRate),
-                      {5, MovingAverageWindow::kCentered, MovingAverageConvention::kTextbook});
+    absl::StatusOr<FrameMatrix> d = FilterMovingAverage(
+        ClipView::Of(Columns(in, {3}), kRate),
+        {5, MovingAverageWindow::kCentered, MovingAverageConvention::kTextbook});
     KalmanParams paper;
     paper.convention = KalmanConvention::kPaper;
-    absl::StatusOr<FrameMatrix> e = KalmanFilterClip(ClipView::Of(Columns(in, {4}), kRate), paper);
+    absl::StatusOr<FrameMatrix> e = FilterKalman(ClipView::Of(Columns(in, {4}), kRate), paper);
     ASSERT_TRUE(a.ok() && d.ok() && e.ok());
     EXPECT_TRUE(BitwiseEqual(Samples(Columns(out, {0})), Samples(*a)));
     EXPECT_TRUE(BitwiseEqual(Samples(Columns(out, {1})), Samples(b.samples)));
@@ -626,8 +626,8 @@ TEST_F(SmoothClipTest, ChannelsNeedingReviewFollowTheThreshold) {
   *header.add_overrides() = Override({"c1"}, v1::CHANNEL_KIND_UNSPECIFIED, NoneSpec());
   const FrameMatrix in = NoisyClip(240, 2);
   absl::StatusOr<FrameMatrix> smoothed =
-      MovingAverage(ClipView::Of(Columns(in, {0}), kRate),
-                    {31, MovingAverageWindow::kCentered, MovingAverageConvention::kTextbook});
+      FilterMovingAverage(ClipView::Of(Columns(in, {0}), kRate),
+                          {31, MovingAverageWindow::kCentered, MovingAverageConvention::kTextbook});
   ASSERT_TRUE(smoothed.ok());
   absl::StatusOr<std::vector<ChannelMetrics>> m =
       ComputeMetrics(ClipView::Of(Columns(in, {0}), kRate), ClipView::Of(*smoothed, kRate));

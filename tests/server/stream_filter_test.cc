@@ -6,9 +6,9 @@
 #include <string>
 #include <vector>
 
-#include "core/kalman.h"
-#include "core/metrics.h"
-#include "core/moving_average.h"
+#include "core/filters/kalman.h"
+#include "core/filters/moving_average.h"
+#include "core/signal/metrics.h"
 #include "gtest/gtest.h"
 #include "tests/server/test_server.h"
 
@@ -192,7 +192,7 @@ TEST_F(StreamFilterTest, TrailingMovingAverageEqualsCoreSampleForSample) {
         CoreStream(in, [&] { return *TrailingMovingAverage::Create(c.window); });
     EXPECT_TRUE(BitwiseEqual(Joined(run), Samples(want)));
     // And equal to the offline trailing textbook filter, which core computes with it.
-    absl::StatusOr<FrameMatrix> offline = MovingAverage(
+    absl::StatusOr<FrameMatrix> offline = FilterMovingAverage(
         ClipView::Of(in, 120.0),
         {c.window, MovingAverageWindow::kTrailing, MovingAverageConvention::kTextbook});
     ASSERT_TRUE(offline.ok());

@@ -18,7 +18,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/time/time.h"
 #include "absl/types/span.h"
-#include "core/clip.h"
+#include "core/signal/clip.h"
 #include "grpcpp/grpcpp.h"
 #include "gtest/gtest.h"
 #include "server/limits.h"

@@ -9,7 +9,7 @@
 #include <random>
 
 #include "absl/functional/function_ref.h"
-#include "core/clip.h"
+#include "core/signal/clip.h"
 
 namespace smoothd::testing {
 

@@ -1,0 +1,150 @@
+#include "core/signal/angles.h"
+
+#include <algorithm>
+#include <cmath>
+#include <iterator>
+
+#include "absl/strings/str_format.h"
+
+namespace smoothd {
+namespace {
+
+constexpr double kPeriod = 360.0;
+constexpr double kHalf = 180.0;
+
+// The turns (multiples of 360) numpy.unwrap adds at a step d between valid samples:
+// ddmod = mod(d + 180, 360) - 180 (floor mod, numpy's np.mod), +180 kept for d > 0, and the
+// correction ddmod - d where |d| >= 180 (discont = period / 2), here as a whole number.
+double StepTurns(double d) {
+  if (!(std::abs(d) >= kHalf)) return 0.0;
+  double mod = std::fmod(d + kHalf, kPeriod);
+  if (mod < 0.0) mod += kPeriod;
+  double ddmod = mod - kHalf;
+  if (ddmod == -kHalf && d > 0.0) ddmod = kHalf;
+  return std::round((ddmod - d) / kPeriod);
+}
+
+double Shifted(double x, double turns) { return turns == 0.0 ? x : x + kPeriod * turns; }
+
+enum class Convention { kSigned, kUnsigned, kNone };
+
+Convention ConventionOf(double minimum, double maximum) {
+  if (minimum >= -kHalf && maximum <= kHalf) return Convention::kSigned;
+  if (minimum >= 0.0 && maximum <= kPeriod) return Convention::kUnsigned;
+  return Convention::kNone;
+}
+
+// The value congruent to y (mod 360) nearest to the raw reference, in the convention.
+double Rewrapped(double y, double reference, Convention convention) {
+  if (std::isnan(y)) return y;
+  double v = Shifted(y, -std::round((y - reference) / kPeriod));
+  switch (convention) {
+    case Convention::kSigned:
+      if (v < -kHalf || v > kHalf) v -= kPeriod * std::ceil((v - kHalf) / kPeriod);
+      break;
+    case Convention::kUnsigned:
+      if (v < 0.0 || v > kPeriod) v -= kPeriod * std::floor(v / kPeriod);
+      break;
+    case Convention::kNone:
+      break;
+  }
+  return v;
+}
+
+}  // namespace
+
+void UnwrapDegrees(double* samples, int64_t frames, int64_t stride) {
+  bool started = false;
+  double previous = 0.0, turns = 0.0;
+  for (int64_t f = 0; f < frames; ++f) {
+    double& x = samples[f * stride];
+    if (std::isnan(x)) continue;
+    if (started) turns += StepTurns(x - previous);
+    started = true;
+    previous = x;
+    x = Shifted(x, turns);
+  }
+}
+
+void RewrapDegrees(const double* raw_input, double* smoothed, int64_t frames, int64_t stride) {
+  double minimum = INFINITY, maximum = -INFINITY, first = NAN;
+  for (int64_t f = 0; f < frames; ++f) {
+    const double x = raw_input[f * stride];
+    if (std::isnan(x)) continue;
+    if (std::isnan(first)) first = x;
+    minimum = std::min(minimum, x);
+    maximum = std::max(maximum, x);
+  }
+  if (std::isnan(first)) return;  // No valid raw input: nothing to refer to.
+  const Convention convention = ConventionOf(minimum, maximum);
+  double reference = first;
+  for (int64_t f = 0; f < frames; ++f) {
+    const double x = raw_input[f * stride];
+    if (!std::isnan(x)) reference = x;
+    double& y = smoothed[f * stride];
+    y = Rewrapped(y, reference, convention);
+  }
+}
+
+double AngleUnwrapper::Unwrap(double x) {
+  if (std::isnan(x)) return x;
+  if (state_.started) {
+    state_.turns += StepTurns(x - state_.previous);
+    state_.minimum = std::min(state_.minimum, x);
+    state_.maximum = std::max(state_.maximum, x);
+  } else {
+    state_ = State{true, x, 0.0, x, x};
+  }
+  state_.previous = x;
+  return Shifted(x, state_.turns);
+}
+
+double AngleUnwrapper::Rewrap(double y) const {
+  if (!state_.started) return y;
+  return Rewrapped(y, state_.previous, ConventionOf(state_.minimum, state_.maximum));
+}
+
+absl::Status AngleUnwrapper::Restore(const State& state) {
+  if (!state.started) {
+    state_ = State{};
+    return absl::OkStatus();
+  }
+  if (!std::isfinite(state.previous) || !std::isfinite(state.minimum) ||
+      !std::isfinite(state.maximum)) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "angle_unwrapper.state: previous = %g, minimum = %g, maximum = %g must be finite",
+        state.previous, state.minimum, state.maximum));
+  }
+  if (!(std::abs(state.turns) <= 0x1p52 && state.turns == std::round(state.turns))) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "angle_unwrapper.state.turns = %g: must be a whole number of turns", state.turns));
+  }
+  if (!(state.minimum <= state.previous && state.previous <= state.maximum)) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "angle_unwrapper.state: previous = %g must lie within [minimum, maximum] = [%g, %g]",
+        state.previous, state.minimum, state.maximum));
+  }
+  state_ = state;
+  return absl::OkStatus();
+}
+
+double TurnLog::Unwrap(int64_t frame, double x) {
+  const double out = unwrapper_.Unwrap(x);
+  const double turns = unwrapper_.state().turns;
+  if (changes_.empty() ? turns != 0.0 : changes_.back().second != turns) {
+    changes_.emplace_back(frame, turns);
+  }
+  return out;
+}
+
+double TurnLog::Rewrap(int64_t frame, double y) const {
+  const AngleUnwrapper::State& s = unwrapper_.state();
+  if (!s.started || std::isnan(y)) return y;
+  auto after = std::upper_bound(changes_.begin(), changes_.end(), frame,
+                                [](int64_t f, const auto& change) { return f < change.first; });
+  const double turns = after == changes_.begin() ? 0.0 : std::prev(after)->second;
+  // The reference y - 360 k_f makes Rewrapped's nearest value exactly y - 360 k_f.
+  return Rewrapped(y, Shifted(y, -turns), ConventionOf(s.minimum, s.maximum));
+}
+
+}  // namespace smoothd

@@ -1,0 +1,98 @@
+#include "core/signal/metrics.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "absl/strings/str_format.h"
+
+namespace smoothd {
+
+double PercentChange(double before, double after) {
+  if (before == 0.0) return 0.0;
+  return 100.0 * (before - after) / before;  // Eqs. 10 and 12.
+}
+
+void SmoothnessSeries::Add(double y) {
+  if (!std::isnan(y) && !std::isnan(prev)) {
+    sm1 += std::abs(y - prev);  // Eq. 9.
+    if (!std::isnan(prev2)) {
+      const double second = prev2 - 2.0 * prev + y;  // Eq. 11, centered at prev.
+      sm2 += second * second;
+    }
+  }
+  prev2 = prev;
+  prev = y;
+}
+
+void MetricsAccumulator::AddBefore(double before) {
+  before_.Add(before);
+  if (!std::isnan(before)) ++valid_;
+}
+
+void MetricsAccumulator::AddAfter(double after) { after_.Add(after); }
+
+void MetricsAccumulator::SetResidualRms(double rms) { residual_rms_ = rms; }
+
+void MetricsAccumulator::Add(double before, double after) {
+  AddBefore(before);
+  AddAfter(after);
+  if (std::isnan(before)) return;
+  const double dev = after - before;
+  if (std::isnan(dev)) return;
+  sum_sq_dev_ += dev * dev;
+  max_abs_dev_ = std::max(max_abs_dev_, std::abs(dev));
+}
+
+ChannelMetrics MetricsAccumulator::Finish(const ReviewThresholds& thresholds) const {
+  ChannelMetrics m;
+  m.sm1_before = before_.sm1;
+  m.sm2_before = before_.sm2;
+  m.sm1_after = after_.sm1;
+  m.sm2_after = after_.sm2;
+  m.pct_sm1 = PercentChange(m.sm1_before, m.sm1_after);
+  m.pct_sm2 = PercentChange(m.sm2_before, m.sm2_after);
+  m.valid_samples = valid_;
+  if (std::isnan(residual_rms_)) {
+    m.rms_deviation = valid_ > 0 ? std::sqrt(sum_sq_dev_ / static_cast<double>(valid_)) : 0.0;
+    m.max_abs_deviation = max_abs_dev_;
+  } else {
+    m.rms_deviation = residual_rms_;
+    m.has_max_abs_deviation = false;
+  }
+  m.needs_review = m.pct_sm1 > thresholds.max_pct_sm1;
+  return m;
+}
+
+double Sm1(absl::Span<const double> y) {
+  SmoothnessSeries s;
+  for (double v : y) s.Add(v);
+  return s.sm1;
+}
+
+double Sm2(absl::Span<const double> y) {
+  SmoothnessSeries s;
+  for (double v : y) s.Add(v);
+  return s.sm2;
+}
+
+absl::StatusOr<std::vector<ChannelMetrics>> ComputeMetrics(const ClipView& before,
+                                                           const ClipView& after,
+                                                           const ReviewThresholds& thresholds) {
+  if (before.frames != after.frames || before.channels != after.channels) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("metrics: output shape %d x %d differs from input shape %d x %d",
+                        after.frames, after.channels, before.frames, before.channels));
+  }
+  std::vector<MetricsAccumulator> acc(static_cast<size_t>(before.channels));
+  for (int64_t f = 0; f < before.frames; ++f) {
+    for (int64_t c = 0; c < before.channels; ++c) {
+      acc[static_cast<size_t>(c)].Add(before.at(f, c), after.at(f, c));
+    }
+  }
+  std::vector<ChannelMetrics> out;
+  out.reserve(acc.size());
+  for (const MetricsAccumulator& a : acc) out.push_back(a.Finish(thresholds));
+  return out;
+}
+
+}  // namespace smoothd

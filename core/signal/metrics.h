@@ -1,0 +1,91 @@
+// The paper's smoothness metrics (Section 2.4, Eqs. 9-12) and deviation from the input.
+#ifndef SMOOTHD_CORE_SIGNAL_METRICS_H_
+#define SMOOTHD_CORE_SIGNAL_METRICS_H_
+
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/signal/clip.h"
+
+namespace smoothd {
+
+struct ReviewThresholds {
+  // A channel whose %SM1 exceeds this may be over-smoothed: the paper's rule of thumb (Section
+  // 2.4) is that 10-15 % is usually acceptable and above 30 % the output needs a look.
+  double max_pct_sm1 = 30.0;
+};
+
+struct ChannelMetrics {
+  double sm1_before = 0.0;            // SM10, Eq. 9 on the input.
+  double sm2_before = 0.0;            // SM20, Eq. 11 on the input.
+  double sm1_after = 0.0;             // SM11, Eq. 9 on the output.
+  double sm2_after = 0.0;             // SM21, Eq. 11 on the output.
+  double pct_sm1 = 0.0;               // Eq. 10; 0 when SM10 = 0.
+  double pct_sm2 = 0.0;               // Eq. 12; 0 when SM20 = 0.
+  double rms_deviation = 0.0;         // sqrt(mean((out - in)^2)) over the valid input samples.
+  double max_abs_deviation = 0.0;     // max |out - in| over the valid input samples.
+  bool has_max_abs_deviation = true;  // False when only the RMS was known (SetResidualRms).
+  int64_t valid_samples = 0;          // Input samples that are not NaN.
+  bool needs_review = false;          // pct_sm1 > ReviewThresholds::max_pct_sm1.
+};
+
+// Eq. 9: SM1 = sum_{i=2..n} |y_i - y_{i-1}|, over the pairs where both samples are valid.
+double Sm1(absl::Span<const double> y);
+// Eq. 11: SM2 = sum_{i=2..n-1} |y_{i-1} - 2 y_i + y_{i+1}|^2, over the fully valid triples.
+double Sm2(absl::Span<const double> y);
+// Eqs. 10 and 12: 100 (before - after) / before; 0 when before = 0.
+double PercentChange(double before, double after);
+
+// SM1 and SM2 of one signal, one sample at a time (NaN samples break the differences).
+struct SmoothnessSeries {
+  double sm1 = 0.0, sm2 = 0.0;
+  double prev = NAN, prev2 = NAN;  // y_{i-1}, y_{i-2}.
+  void Add(double y);
+};
+
+// One channel's metrics, one (input, output) pair at a time, in frame order: what a stream or
+// a chunked clip needs, with O(1) state.
+class MetricsAccumulator {
+ public:
+  void Add(double before, double after);
+  // For a fit that sees the input and returns the output later (BSplineAccumulator): the input
+  // and output series one at a time, and the RMS deviation the fit computed; the maximum
+  // deviation is then unknown.
+  void AddBefore(double before);
+  void AddAfter(double after);
+  void SetResidualRms(double rms);
+  ChannelMetrics Finish(const ReviewThresholds& thresholds = {}) const;
+
+  // Everything accumulated so far, so that a stream's metrics can go on elsewhere.
+  struct State {
+    SmoothnessSeries before, after;
+    double sum_sq_dev = 0.0, max_abs_dev = 0.0;
+    int64_t valid = 0;
+  };
+  State state() const { return {before_, after_, sum_sq_dev_, max_abs_dev_, valid_}; }
+  void Restore(const State& s) {
+    before_ = s.before;
+    after_ = s.after;
+    sum_sq_dev_ = s.sum_sq_dev;
+    max_abs_dev_ = s.max_abs_dev;
+    valid_ = s.valid;
+  }
+
+ private:
+  SmoothnessSeries before_, after_;
+  double sum_sq_dev_ = 0.0;
+  double max_abs_dev_ = 0.0;
+  int64_t valid_ = 0;
+  double residual_rms_ = NAN;  // Set by SetResidualRms.
+};
+
+// Metrics of every channel; `before` and `after` must have the same shape.
+absl::StatusOr<std::vector<ChannelMetrics>> ComputeMetrics(const ClipView& before,
+                                                           const ClipView& after,
+                                                           const ReviewThresholds& thresholds = {});
+
+}  // namespace smoothd
+
+#endif  // SMOOTHD_CORE_SIGNAL_METRICS_H_

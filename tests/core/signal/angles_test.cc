@@ -1,0 +1,310 @@
+#include "core/signal/angles.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "core/spline/bspline_fit.h"
+#include "gtest/gtest.h"
+
+namespace smoothd {
+namespace {
+
+constexpr double kRate = 120.0;
+constexpr int64_t kFrames = 600;
+
+// |a - b| on the circle, in [0, 180].
+double CircularDistance(double a, double b) { return std::abs(std::remainder(a - b, 360.0)); }
+
+double WrapSigned(double a) { return a - 360.0 * std::ceil((a - 180.0) / 360.0); }  // (-180, 180]
+double WrapUnsigned(double a) { return a - 360.0 * std::floor(a / 360.0); }         // [0, 360)
+
+bool BitIdentical(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+
+// Cubic least squares (FitBSpline) of one channel, evaluated at every frame.
+std::vector<double> Smooth(const std::vector<double>& x, int64_t control_points = 60) {
+  const FrameMatrix clip = FrameMatrix::Map(x.data(), static_cast<Eigen::Index>(x.size()), 1);
+  absl::StatusOr<BSplineFit> fit =
+      FitBSpline(ClipView::Of(clip, kRate), BSplineParams{3, control_points});
+  EXPECT_TRUE(fit.ok()) << fit.status();
+  const FrameMatrix out = fit->curve.EvaluateFrames(0, clip.rows(), kRate);
+  return std::vector<double>(out.data(), out.data() + out.rows());
+}
+
+TEST(AnglesTest, UnwrapAgreesWithNumpy) {
+  // numpy 1.24.2: x[v] = np.unwrap(x[v], period=360) over the valid samples v gives the
+  // expected row; by hand: -170 after 170 is a step of -340, +360 -> 190; 10 after -175 is
+  // +185 -> -360; 190 after 10 is exactly +180 and stays (numpy's boundary rule); 540 after 190
+  // is +350 -> -360; 0 after 540 is -540 -> +360 (to -180, which stays); 180 after -180 is +360
+  // -> -360.
+  const std::vector<double> x = {170, -170, -150, 170, NAN,  -175, 10,  190,
+                                 540, 0,    180,  0,   -180, 180,  -180};
+  const std::vector<double> expected = {170, 190, 210, 170, NAN,  185,  10,  190,
+                                        180, 0,   180, 0,   -180, -180, -180};
+  // Interleaved with a second channel (stride 2) that must not be touched.
+  std::vector<double> clip(2 * x.size());
+  for (size_t f = 0; f < x.size(); ++f) {
+    clip[2 * f] = x[f];
+    clip[2 * f + 1] = 1000.0 + static_cast<double>(f);
+  }
+  UnwrapDegrees(clip.data(), static_cast<int64_t>(x.size()), 2);
+  for (size_t f = 0; f < x.size(); ++f) {
+    if (std::isnan(expected[f])) {
+      EXPECT_TRUE(std::isnan(clip[2 * f])) << f;
+    } else {
+      EXPECT_EQ(clip[2 * f], expected[f]) << f;
+    }
+    EXPECT_EQ(clip[2 * f + 1], 1000.0 + static_cast<double>(f));
+  }
+}
+
+struct Turning {
+  std::vector<double> truth, raw;
+};
+
+// A yaw turning steadily through the wrap point with a sway, sigma = 0.5 degrees of noise,
+// wrapped into the convention.
+Turning MakeTurning(double start, bool unsigned_convention, uint64_t seed) {
+  Turning s;
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0.0, 0.5);
+  for (int64_t f = 0; f < kFrames; ++f) {
+    const double t = FrameTime(f, kRate);
+    const double a = start + 50.0 * t + 15.0 * std::sin(2 * M_PI * 0.5 * t);
+    s.truth.push_back(a);
+    const double measured = a + noise(rng);
+    s.raw.push_back(unsigned_convention ? WrapUnsigned(measured) : WrapSigned(measured));
+  }
+  return s;
+}
+
+void ExpectSmoothThroughTheWrap(const Turning& s, bool unsigned_convention) {
+  int crossings = 0;
+  for (size_t f = 1; f < s.raw.size(); ++f) crossings += std::abs(s.raw[f] - s.raw[f - 1]) > 180;
+  ASSERT_GE(crossings, 1);  // The raw channel does jump.
+
+  std::vector<double> unwrapped = s.raw;
+  UnwrapDegrees(unwrapped.data(), kFrames, 1);
+  std::vector<double> out = Smooth(unwrapped);
+  RewrapDegrees(s.raw.data(), out.data(), kFrames, 1);
+  double worst = 0.0;
+  for (int64_t f = 0; f < kFrames; ++f) {
+    worst = std::max(worst, CircularDistance(out[f], s.truth[f]));
+    if (unsigned_convention) {
+      EXPECT_GE(out[f], 0.0);
+      EXPECT_LT(out[f], 360.0);
+    } else {
+      EXPECT_GT(out[f], -180.0);
+      EXPECT_LE(out[f], 180.0);
+    }
+  }
+  // Directly: the fit smears the 360-degree jump over a knot span, through the opposite side.
+  const std::vector<double> direct = Smooth(s.raw);
+  double direct_worst = 0.0;
+  for (int64_t f = 0; f < kFrames; ++f) {
+    direct_worst = std::max(direct_worst, CircularDistance(direct[f], s.truth[f]));
+  }
+  std::printf("%d crossings: max circular error unwrapped %.3f, direct %.1f degrees\n", crossings,
+              worst, direct_worst);
+  // m = 60 on 600 samples of sigma 0.5: the fit's own error is about 0.5 sqrt(60 / 600) = 0.16
+  // RMS, the worst of 600 frames (the ends worst) about 3 sigma: bound 1.5 degrees (measured
+  // 0.42-0.78 on the six seeds); directly smoothed, the worst is 168-177 degrees.
+  EXPECT_LT(worst, 1.5);
+  EXPECT_GT(direct_worst, 90.0);
+}
+
+TEST(AnglesTest, UnwrapSmoothRewrapFollowsAYawThroughPlusMinus180) {
+  for (uint64_t seed : {1, 2, 3}) {
+    SCOPED_TRACE(::testing::Message() << "seed " << seed);
+    ExpectSmoothThroughTheWrap(MakeTurning(120.0, false, seed), false);  // 120 -> 370.
+  }
+}
+
+TEST(AnglesTest, UnwrapSmoothRewrapFollowsAYawThrough360InTheUnsignedConvention) {
+  for (uint64_t seed : {4, 5, 6}) {
+    SCOPED_TRACE(::testing::Message() << "seed " << seed);
+    ExpectSmoothThroughTheWrap(MakeTurning(300.0, true, seed), true);  // 300 -> 550.
+  }
+}
+
+TEST(AnglesTest, AChannelThatNeverWrapsIsUnchangedBitForBit) {
+  // Within [-180, 180], touching both ends exactly, with -0.0 and 0.0; and within [0, 360],
+  // touching 0 and 360 exactly: no step reaches 180, so unwrap changes nothing, and rewrapping
+  // the unchanged values (the smoother's identity) gives them back bit for bit.
+  std::mt19937_64 rng(8);
+  std::normal_distribution<double> noise(0.0, 0.3);
+  std::vector<double> signed_channel, unsigned_channel;
+  for (int64_t f = 0; f < kFrames; ++f) {
+    const double u = 0.01 * static_cast<double>(f);
+    signed_channel.push_back(std::clamp(179.0 * std::sin(u) + noise(rng), -180.0, 180.0));
+    unsigned_channel.push_back(std::clamp(180.0 - 179.0 * std::cos(u) + noise(rng), 0.0, 360.0));
+  }
+  signed_channel[0] = -0.0;
+  signed_channel[314] = 0.0;    // sin(3.14) = 0.0016.
+  signed_channel[157] = 180.0;  // The maximum, sin(1.57) = 1.
+  signed_channel[471] = -180.0;
+  unsigned_channel[0] = 0.0;
+  unsigned_channel[314] = 360.0;
+  for (const std::vector<double>* raw : {&signed_channel, &unsigned_channel}) {
+    std::vector<double> x = *raw;
+    UnwrapDegrees(x.data(), kFrames, 1);
+    EXPECT_TRUE(BitIdentical(x, *raw));
+    RewrapDegrees(raw->data(), x.data(), kFrames, 1);
+    EXPECT_TRUE(BitIdentical(x, *raw));
+  }
+  EXPECT_TRUE(std::signbit(signed_channel[0]));  // -0.0 survives too (checked bitwise above).
+}
+
+TEST(AnglesTest, MissingSamplesKeepContinuityAndTakeTheNearestEarlierReference) {
+  // Unwrap: NaN stays NaN and the step is taken across it (179 -> -179 is -358: +360 -> 181).
+  std::vector<double> raw = {NAN, NAN, 179, NAN, -179, -178};
+  std::vector<double> x = raw;
+  UnwrapDegrees(x.data(), 6, 1);
+  EXPECT_TRUE(std::isnan(x[0]) && std::isnan(x[1]) && std::isnan(x[3]));
+  EXPECT_EQ(x[2], 179);
+  EXPECT_EQ(x[4], 181);
+  EXPECT_EQ(x[5], 182);
+  // Rewrap (raw within [-180, 180]): frames 0-1 refer to the first valid raw input (179),
+  // frame 3 to the one before it (179); 180.5 is nearest 179 as itself and wraps to -179.5.
+  std::vector<double> smoothed = {178, 179.5, 179, 180.5, 181, NAN};
+  RewrapDegrees(raw.data(), smoothed.data(), 6, 1);
+  EXPECT_EQ(smoothed[0], 178);
+  EXPECT_EQ(smoothed[1], 179.5);
+  EXPECT_EQ(smoothed[2], 179);
+  EXPECT_EQ(smoothed[3], -179.5);
+  EXPECT_EQ(smoothed[4], -179);
+  EXPECT_TRUE(std::isnan(smoothed[5]));
+  // A channel with no valid raw input is left alone.
+  const std::vector<double> empty = {NAN, NAN};
+  std::vector<double> y = {500, -500};
+  RewrapDegrees(empty.data(), y.data(), 2, 1);
+  EXPECT_EQ(y, (std::vector<double>{500, -500}));
+  // Neither convention (an already unwrapped channel, 0 -> 700): nearest to the raw input only.
+  const std::vector<double> spread = {0, 350, 700};
+  std::vector<double> z = {361, 349, -19};
+  RewrapDegrees(spread.data(), z.data(), 3, 1);
+  EXPECT_EQ(z, (std::vector<double>{1, 349, 701}));
+}
+
+TEST(AnglesTest, StreamingMatchesTheOfflineFunctionsSampleBySample) {
+  for (bool unsigned_convention : {false, true}) {
+    SCOPED_TRACE(unsigned_convention ? "[0, 360)" : "(-180, 180]");
+    Turning s = MakeTurning(unsigned_convention ? 300.0 : 120.0, unsigned_convention, 9);
+    for (int64_t f = 150; f < 160; ++f) s.raw[f] = NAN;  // A gap, across the crossing region.
+    std::vector<double> offline = s.raw;
+    UnwrapDegrees(offline.data(), kFrames, 1);
+    std::vector<double> filled = offline;
+    for (int64_t f = 150; f < 160; ++f) filled[f] = offline[149];  // What a smoother fills.
+    std::vector<double> smoothed = Smooth(filled);
+    std::vector<double> rewrapped = smoothed;
+    RewrapDegrees(s.raw.data(), rewrapped.data(), kFrames, 1);
+    AngleUnwrapper unwrapper;
+    for (int64_t f = 0; f < kFrames; ++f) {
+      const double u = unwrapper.Unwrap(s.raw[f]);
+      if (std::isnan(s.raw[f])) {
+        ASSERT_TRUE(std::isnan(u)) << f;
+      } else {
+        ASSERT_EQ(u, offline[f]) << f;
+      }
+      ASSERT_EQ(unwrapper.Rewrap(smoothed[f]), rewrapped[f]) << f;
+    }
+  }
+}
+
+TEST(AnglesTest, TurnLogRewrapsAsTheOfflineFunctionsWithoutTheSamples) {
+  for (bool unsigned_convention : {false, true}) {
+    SCOPED_TRACE(unsigned_convention ? "[0, 360)" : "(-180, 180]");
+    Turning s = MakeTurning(unsigned_convention ? 300.0 : 120.0, unsigned_convention, 10);
+    for (int64_t f = 150; f < 160; ++f) s.raw[f] = NAN;
+    std::vector<double> offline = s.raw;
+    UnwrapDegrees(offline.data(), kFrames, 1);
+    std::vector<double> filled = offline;
+    for (int64_t f = 150; f < 160; ++f) filled[f] = offline[149];
+    const std::vector<double> smoothed = Smooth(filled);
+    std::vector<double> rewrapped = smoothed;
+    RewrapDegrees(s.raw.data(), rewrapped.data(), kFrames, 1);
+    TurnLog log;
+    for (int64_t f = 0; f < kFrames; ++f) {
+      const double u = log.Unwrap(f, s.raw[f]);
+      if (std::isnan(s.raw[f])) {
+        ASSERT_TRUE(std::isnan(u)) << f;
+      } else {
+        ASSERT_EQ(u, offline[f]) << f;
+      }
+    }
+    // Identity: the smoothed values are within 180 degrees of the unwrapped input, where the
+    // turn log's y - 360 k_f is the offline rule's nearest value; in any frame order.
+    for (int64_t f = kFrames - 1; f >= 0; --f)
+      ASSERT_EQ(log.Rewrap(f, smoothed[f]), rewrapped[f]) << f;
+  }
+}
+
+TEST(AnglesTest, StreamingConventionFollowsTheInputsSeenSoFar) {
+  // A [0, 360) channel whose first inputs stay within [0, 180]: until one exceeds 180 the
+  // streaming rewrap takes the (-180, 180] convention, as documented; offline it is [0, 360).
+  const std::vector<double> raw = {170, 179, 185};
+  std::vector<double> smoothed = {170, 181, 185};
+  std::vector<double> offline = smoothed;
+  RewrapDegrees(raw.data(), offline.data(), 3, 1);
+  EXPECT_EQ(offline, (std::vector<double>{170, 181, 185}));
+  AngleUnwrapper unwrapper;
+  std::vector<double> streamed;
+  for (size_t f = 0; f < raw.size(); ++f) {
+    unwrapper.Unwrap(raw[f]);
+    streamed.push_back(unwrapper.Rewrap(smoothed[f]));
+  }
+  EXPECT_EQ(streamed, (std::vector<double>{170, -179, 185}));
+  // Before any valid input there is no reference: y comes back as it is.
+  AngleUnwrapper fresh;
+  EXPECT_TRUE(std::isnan(fresh.Unwrap(NAN)));
+  EXPECT_EQ(fresh.Rewrap(725.0), 725.0);
+}
+
+TEST(AnglesTest, StateRestoreContinuesBitForBit) {
+  const Turning s = MakeTurning(120.0, false, 10);
+  AngleUnwrapper whole, first;
+  std::vector<double> expected;
+  for (double x : s.raw) expected.push_back(whole.Unwrap(x));
+  for (int64_t f = 0; f < 300; ++f) first.Unwrap(s.raw[f]);
+  const AngleUnwrapper::State state = first.state();
+  EXPECT_TRUE(state.started);
+  EXPECT_EQ(state.turns, 1.0);  // Crossed +180 once by frame 300 (t = 2.5 s, yaw near 230).
+  AngleUnwrapper second;
+  ASSERT_TRUE(second.Restore(state).ok());
+  AngleUnwrapper replay;
+  for (int64_t f = 0; f < 300; ++f) replay.Unwrap(s.raw[f]);
+  for (int64_t f = 300; f < kFrames; ++f) {
+    ASSERT_EQ(second.Unwrap(s.raw[f]), expected[f]) << f;
+    ASSERT_EQ(replay.Unwrap(s.raw[f]), expected[f]) << f;
+    ASSERT_EQ(second.Rewrap(expected[f] + 0.25), replay.Rewrap(expected[f] + 0.25)) << f;
+  }
+
+  // Invalid states are refused and change nothing.
+  AngleUnwrapper::State bad = state;
+  bad.turns = 0.5;
+  absl::Status status = second.Restore(bad);
+  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(status.message(), "angle_unwrapper.state.turns = 0.5: must be a whole number of turns");
+  bad = state;
+  bad.previous = NAN;
+  EXPECT_FALSE(second.Restore(bad).ok());
+  bad = state;
+  bad.previous = bad.maximum + 1.0;
+  EXPECT_FALSE(second.Restore(bad).ok());
+  EXPECT_EQ(second.state().previous, whole.state().previous);  // Unchanged by the refusals.
+  EXPECT_EQ(second.state().turns, whole.state().turns);
+  // A state that has not started restores to a fresh unwrapper; Reset() gives one too.
+  ASSERT_TRUE(second.Restore(AngleUnwrapper::State{}).ok());
+  EXPECT_FALSE(second.state().started);
+  whole.Reset();
+  EXPECT_FALSE(whole.state().started);
+  EXPECT_EQ(whole.Unwrap(-170.0), -170.0);
+}
+
+}  // namespace
+}  // namespace smoothd

@@ -1,5 +1,6 @@
-// What GetCapabilities reports: the filters and their parameters (defaults from core's
-// parameter structs, so they cannot drift), the limits, the version.
+// What GetCapabilities reports: every filter of the registry with its parameters, as core's
+// parameter tables state them (the ranges are the ones validation enforces; the names, enum
+// choices and filter names come from the proto's descriptors), the limits, the version.
 #ifndef SMOOTHD_SERVER_CAPABILITIES_H_
 #define SMOOTHD_SERVER_CAPABILITIES_H_
 
@@ -8,6 +9,11 @@
 
 namespace smoothd::server {
 
+// The version and the filters, without limits: what smoothctl is built with (its flags and
+// help, client/filter_catalog.h).
+v1::Capabilities MakeFilterCatalog();
+
+// The catalog and the limits in force.
 v1::Capabilities MakeCapabilities(const ServerLimits& limits);
 
 }  // namespace smoothd::server

@@ -1,5 +1,4 @@
 #include "server/channel_plan.h"
-#include "absl/strings/string_view.h"
 
 #include "absl/container/flat_hash_map.h"
 #include "absl/strings/str_cat.h"

@@ -6,11 +6,11 @@
 #include <cstdint>
 #include <string>
 #include <vector>
-#include "absl/strings/string_view.h"
 
 #include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
 #include "google/protobuf/repeated_field.h"
-#include "server/filter_spec.h"
+#include "server/filters/registry.h"
 #include "smoothd/v1/smoothd.pb.h"
 
 namespace smoothd::server {

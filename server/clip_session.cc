@@ -26,9 +26,11 @@ constexpr int64_t kResponseFramingBytes = 64;
 struct ClipSession::Group {
   ChannelGroup plan;
   int64_t width() const { return static_cast<int64_t>(plan.channels.size()); }
-  // A plain B-spline whose clip length is declared is fitted as chunks arrive: the samples are
-  // not kept. Every other filter keeps its channels' samples (frame-major, width() a frame).
-  std::optional<BSplineAccumulator> accumulator;
+  const Filter& filter() const { return FilterOf(plan.filter); }
+  // A filter that fits as the chunks arrive (a plain B-spline whose clip length is declared)
+  // keeps no samples; every other filter keeps its channels' samples (frame-major, width() a
+  // frame).
+  std::unique_ptr<ClipAccumulator> accumulator;
   std::vector<double> input;
   std::vector<int64_t> rotations;  // Columns unwrapped before smoothing, wrapped back after.
   // With the accumulator: per entry of `rotations`, its unwrapping as the frames arrived.
@@ -45,7 +47,7 @@ ClipSession::~ClipSession() = default;
 std::string ClipSession::filters() const {
   std::vector<std::string> names;
   for (const auto& group : groups_) {
-    const std::string name(group->plan.filter.name());
+    const std::string name(group->filter().name());
     if (std::find(names.begin(), names.end(), name) == names.end()) names.push_back(name);
   }
   return absl::StrJoin(names, "+");
@@ -123,37 +125,18 @@ absl::Status ClipSession::OnHeader(const v1::ClipHeader& header) {
         }
       }
     }
-    ResolvedFilter& filter = group->plan.filter;
-    derivatives_ = std::max(derivatives_, filter.derivatives);
-    if (filter.kind == FilterKind::kButterworth) {
-      if (absl::Status s = ValidateButterworthParams(filter.butterworth, header.frame_rate());
-          !s.ok()) {
-        return Prefixed(absl::StrCat(group->plan.field, "."), s);
-      }
+    const Filter& filter = group->filter();
+    const std::string prefix = absl::StrCat(group->plan.field, ".");
+    derivatives_ = std::max(derivatives_, filter.derivatives(group->plan.filter));
+    const ClipShape shape{header.frame_rate(), header.frame_count()};
+    if (absl::Status s = filter.Prepare(group->plan.filter, shape); !s.ok()) {
+      return Prefixed(prefix, s);
     }
-    if (filter.kind == FilterKind::kSavitzkyGolay && header.frame_count() > 0) {
-      if (absl::Status s = ValidateSavitzkyGolayParams(filter.savitzky_golay, header.frame_count());
-          !s.ok()) {
-        return Prefixed(absl::StrCat(group->plan.field, "."), s);
-      }
-    }
-    const bool plain_bspline = filter.kind == FilterKind::kBSpline &&
-                               !filter.auto_control_points.has_value() &&
-                               !filter.robust.has_value();
-    if (plain_bspline && header.frame_count() > 0) {
-      if (absl::Status s = ResolveControlPoints(filter, header.frame_count(), header.frame_rate(),
-                                                group->plan.field);
-          !s.ok()) {
-        return s;
-      }
-    }
-    if (plain_bspline && header.frame_count() > 0) {
-      group->turn_logs.resize(group->rotations.size());
-      absl::StatusOr<BSplineAccumulator> acc = BSplineAccumulator::Create(
-          filter.bspline, header.frame_count(), group->width(), header.frame_rate());
-      if (!acc.ok()) return Prefixed(absl::StrCat(group->plan.field, "."), acc.status());
-      group->accumulator.emplace(*std::move(acc));
-    }
+    absl::StatusOr<std::unique_ptr<ClipAccumulator>> accumulator =
+        filter.Accumulate(group->plan.filter, shape, group->width());
+    if (!accumulator.ok()) return Prefixed(prefix, accumulator.status());
+    group->accumulator = *std::move(accumulator);
+    if (group->accumulator != nullptr) group->turn_logs.resize(group->rotations.size());
     groups_.push_back(std::move(group));
   }
   if (header.response_chunk_frames() > 0) {
@@ -224,7 +207,7 @@ absl::Status ClipSession::OnFrames(const v1::FrameChunk& chunk) {
       }
       mine = gathered;
     }
-    if (group->accumulator.has_value()) {
+    if (group->accumulator != nullptr) {
       if (!group->rotations.empty()) {  // Unwrapped as they arrive: the fit keeps no samples.
         std::vector<double>& unwrapped = gathered;
         if (mine.data() != gathered.data()) unwrapped.assign(mine.begin(), mine.end());
@@ -250,28 +233,24 @@ absl::Status ClipSession::OnFrames(const v1::FrameChunk& chunk) {
 }
 
 absl::Status ClipSession::Smooth(Group& group) {
-  const ResolvedFilter& filter = group.plan.filter;
   const std::string prefix = absl::StrCat(group.plan.field, ".");
-  const bool fixed_bspline = filter.kind == FilterKind::kBSpline && !filter.auto_control_points;
-  if (fixed_bspline) {
-    // Errors core would report by column index are caught here, by channel name.
-    for (int64_t c : group.plan.channels) {
-      if (valid_[static_cast<size_t>(c)] < filter.bspline.control_points) {
-        return absl::InvalidArgumentError(absl::StrFormat(
-            "%sbspline.control_points = %d exceeds the %d valid samples of channel \"%s\"", prefix,
-            filter.bspline.control_points, valid_[static_cast<size_t>(c)],
-            channel_names_[static_cast<size_t>(c)]));
-      }
+  // Errors core would report by column index are caught here, by channel name.
+  for (int64_t c : group.plan.channels) {
+    if (absl::Status s =
+            group.filter().CheckChannel(group.plan.filter, valid_[static_cast<size_t>(c)],
+                                        channel_names_[static_cast<size_t>(c)]);
+        !s.ok()) {
+      return Prefixed(prefix, s);
     }
   }
-  if (group.accumulator.has_value()) {
-    absl::StatusOr<BSplineFit> fit = group.accumulator->Solve();
-    if (!fit.ok()) return Prefixed(prefix, fit.status());
-    group.result.emplace();
-    group.result->reports = ReportsOfFit(*fit, filter.bspline.control_points);
-    group.result->fit.emplace(*std::move(fit));
-    for (int64_t k : group.rotations)
+  if (group.accumulator != nullptr) {
+    absl::StatusOr<OfflineResult> result =
+        FinishAccumulated(group.plan.filter, *group.accumulator, prefix);
+    if (!result.ok()) return result.status();
+    group.result.emplace(*std::move(result));
+    for (int64_t k : group.rotations) {
       group.result->reports[static_cast<size_t>(k)].set_unwrapped(true);
+    }
     return absl::OkStatus();
   }
   const int64_t width = group.width();
@@ -282,7 +261,7 @@ absl::Status ClipSession::Smooth(Group& group) {
     for (int64_t k : group.rotations) UnwrapDegrees(group.input.data() + k, frames_, width);
   }
   absl::StatusOr<OfflineResult> result =
-      RunOffline(filter, ClipView{group.input, frames_, width, rate}, prefix);
+      RunOffline(group.plan.filter, ClipView{group.input, frames_, width, rate}, prefix);
   if (!result.ok()) return result.status();
   group.result.emplace(*std::move(result));
   if (!group.rotations.empty()) {
@@ -315,13 +294,10 @@ absl::Status ClipSession::Finish(Sender send, const std::function<bool()>& cance
     }
   }
   for (auto& group : groups_) {
-    if (group->plan.filter.kind == FilterKind::kBSpline && !group->accumulator.has_value() &&
-        !group->plan.filter.auto_control_points.has_value()) {
-      if (absl::Status s = ResolveControlPoints(group->plan.filter, frames_, header_.frame_rate(),
-                                                group->plan.field);
-          !s.ok()) {
-        return s;
-      }
+    if (absl::Status s =
+            group->filter().Prepare(group->plan.filter, {header_.frame_rate(), frames_});
+        !s.ok()) {
+      return Prefixed(absl::StrCat(group->plan.field, "."), s);
     }
     if (cancelled && cancelled()) return absl::CancelledError("cancelled before smoothing ended");
     if (absl::Status s = Smooth(*group); !s.ok()) return s;
@@ -372,7 +348,7 @@ absl::Status ClipSession::SendFrames(Sender send) {
       const std::vector<int64_t>& columns = group->plan.channels;
       const OfflineResult& result = *group->result;
       const FrameMatrix rows = result.Rows(first, count, rate);
-      for (int d = 1; d <= group->plan.filter.derivatives; ++d) {
+      for (int d = 1; d <= group->filter().derivatives(group->plan.filter); ++d) {
         const FrameMatrix dr = result.Rows(first, count, rate, d);
         double* dst = derivative_out[d - 1]->mutable_data();
         for (int64_t f = 0; f < count; ++f) {
@@ -382,7 +358,7 @@ absl::Status ClipSession::SendFrames(Sender send) {
       const bool wrapped = group->wrapped.size() > 0;
       double* dst = samples->mutable_data();
       // The accumulator's rotation columns, wrapped back from their turn logs.
-      if (group->accumulator.has_value()) {
+      if (group->accumulator != nullptr) {
         for (size_t r = 0; r < group->rotations.size(); ++r) {
           const int64_t k = group->rotations[r];
           const TurnLog& turns = group->turn_logs[r];
@@ -396,7 +372,7 @@ absl::Status ClipSession::SendFrames(Sender send) {
         for (int64_t k = 0; k < width; ++k) {
           const double after = rows(f, k);
           MetricsAccumulator& metrics = group->metrics[static_cast<size_t>(k)];
-          if (group->accumulator.has_value()) {  // Rotation columns: written above.
+          if (group->accumulator != nullptr) {  // Rotation columns: written above.
             if (!group->is_rotation[static_cast<size_t>(k)]) {
               dst[f * channels + columns[static_cast<size_t>(k)]] = after;
             }
@@ -427,13 +403,14 @@ v1::ClipSummary ClipSession::Summary() const {
     for (size_t k = 0; k < group->plan.channels.size(); ++k) {
       const int64_t c = group->plan.channels[k];
       MetricsAccumulator metrics = group->metrics[k];
-      if (group->accumulator.has_value())
-        metrics.SetResidualRms(group->result->fit->residual_rms[k]);
+      if (!group->result->residual_rms.empty()) {
+        metrics.SetResidualRms(group->result->residual_rms[k]);
+      }
       const ChannelMetrics m = metrics.Finish(thresholds_);
       v1::ChannelResult* result = summary.mutable_results(static_cast<int>(c));
       *result = group->result->reports[k];
       result->set_name(channel_names_[static_cast<size_t>(c)]);
-      result->set_filter(std::string(group->plan.filter.name()));
+      result->set_filter(std::string(group->filter().name()));
       ToProto(m, *result->mutable_metrics());
       if (m.needs_review) ++flagged;
       max_pct = std::max(max_pct, m.pct_sm1);

@@ -13,8 +13,8 @@
 
 #include "absl/functional/function_ref.h"
 #include "absl/status/status.h"
+#include "core/signal/angles.h"
 #include "core/signal/metrics.h"
-#include "core/spline/bspline_fit.h"
 #include "server/channel_plan.h"
 #include "server/limits.h"
 #include "smoothd/v1/smoothd.pb.h"

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <type_traits>
+#include <utility>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
@@ -13,43 +13,6 @@
 #include "smoothd/internal/stream_state.pb.h"
 
 namespace smoothd::server {
-
-namespace {
-
-void SaveAngles(const AngleUnwrapper::State& s, internal::AngleState& out) {
-  out.set_started(s.started);
-  out.set_previous(s.previous);
-  out.set_turns(s.turns);
-  out.set_minimum(s.minimum);
-  out.set_maximum(s.maximum);
-}
-
-absl::Status RestoreAngles(const internal::AngleState& s, AngleUnwrapper& angles) {
-  return angles.Restore({s.started(), s.previous(), s.turns(), s.minimum(), s.maximum()});
-}
-
-}  // namespace
-
-void StreamGaps::Add(int64_t frame, bool missing, bool filled) {
-  if (!missing) {
-    open = false;
-    return;
-  }
-  if (!open) {
-    open = true;
-    if (listed.size() < kMaxListed) {
-      v1::Gap& gap = listed.emplace_back();
-      gap.set_first_frame(frame);
-      gap.set_filled(true);
-    } else {
-      ++not_listed;
-    }
-  }
-  if (not_listed > 0) return;  // The run going on is not listed.
-  v1::Gap& gap = listed.back();
-  gap.set_frame_count(gap.frame_count() + 1);
-  if (!filled) gap.set_filled(false);
-}
 
 absl::Status StreamSession::OnRequest(const v1::StreamFilterRequest& request,
                                       v1::StreamFilterResponse& response, bool& answered) {
@@ -94,57 +57,30 @@ absl::Status StreamSession::OnConfig(const v1::StreamConfig& config) {
                    limits_.max_channels, "config");
   if (!plan.ok()) return plan.status();
   const size_t channels = static_cast<size_t>(config.channels_size());
-  filters_per_channel_.resize(channels);
+  streams_.resize(channels);
   filter_names_.resize(channels);
   gap_fill_.resize(channels);
   gaps_.resize(channels);
   std::vector<std::string> group_names;
   for (const ChannelGroup& group : plan->groups) {
-    const std::string name(group.filter.name());
+    const Filter& filter = FilterOf(group.filter);
+    const std::string name(filter.name());
     if (std::find(group_names.begin(), group_names.end(), name) == group_names.end()) {
       group_names.push_back(name);
     }
     for (int64_t c : group.channels) {
-      if (group.filter.needs_frame_rate() && config.frame_rate() == 0.0) {
+      if (filter.needs_frame_rate(group.filter) && config.frame_rate() == 0.0) {
         return absl::InvalidArgumentError(absl::StrFormat(
             "config.frame_rate = 0: the %s filter of channel \"%s\" needs the frame rate "
             "(frames per second, > 0)",
-            group.filter.name(), config.channels(static_cast<int>(c)).name()));
+            name, config.channels(static_cast<int>(c)).name()));
       }
-      ChannelFilter& slot = filters_per_channel_[static_cast<size_t>(c)];
-      filter_names_[static_cast<size_t>(c)] = std::string(group.filter.name());
-      gap_fill_[static_cast<size_t>(c)] = std::string(group.filter.gap_fill());
-      switch (group.filter.kind) {
-        case FilterKind::kKalman: {
-          absl::StatusOr<ScalarKalman> k = ScalarKalman::Create(group.filter.kalman);
-          if (!k.ok()) return k.status();
-          slot = *std::move(k);
-          break;
-        }
-        case FilterKind::kMovingAverage: {
-          absl::StatusOr<TrailingMovingAverage> ma =
-              TrailingMovingAverage::Create(group.filter.moving_average.window);
-          if (!ma.ok()) return ma.status();
-          slot = *std::move(ma);
-          break;
-        }
-        case FilterKind::kOneEuro: {
-          absl::StatusOr<OneEuroFilter> euro =
-              OneEuroFilter::Create(group.filter.one_euro, config.frame_rate());
-          if (!euro.ok()) return Prefixed(absl::StrCat(group.field, "."), euro.status());
-          slot = *std::move(euro);
-          break;
-        }
-        case FilterKind::kConstantVelocity: {
-          absl::StatusOr<ConstantVelocityKalman> cv =
-              ConstantVelocityKalman::Create(group.filter.constant_velocity, config.frame_rate());
-          if (!cv.ok()) return Prefixed(absl::StrCat(group.field, "."), cv.status());
-          slot = *std::move(cv);
-          break;
-        }
-        default:
-          slot = PassThrough{};
-      }
+      absl::StatusOr<std::unique_ptr<ChannelStream>> stream =
+          filter.Stream(group.filter, config.frame_rate());
+      if (!stream.ok()) return Prefixed(absl::StrCat(group.field, "."), stream.status());
+      streams_[static_cast<size_t>(c)] = *std::move(stream);
+      filter_names_[static_cast<size_t>(c)] = name;
+      gap_fill_[static_cast<size_t>(c)] = std::string(filter.gap_fill(group.filter));
     }
   }
   for (const v1::Channel& channel : config.channels()) {
@@ -178,73 +114,12 @@ std::string StreamSession::ResumeToken() const {
   state.set_config_fingerprint(fingerprint_);
   state.set_frames(frames_);
   state.set_requests(requests_);
-  auto series = [](const SmoothnessSeries& s, internal::SeriesState& out) {
-    out.set_sm1(s.sm1);
-    out.set_sm2(s.sm2);
-    out.set_prev(s.prev);
-    out.set_prev2(s.prev2);
-  };
   for (size_t c = 0; c < names_.size(); ++c) {
     internal::ChannelState* channel = state.add_channels();
-    std::visit(
-        [&](const auto& filter) {
-          using F = std::decay_t<decltype(filter)>;
-          if constexpr (std::is_same_v<F, ScalarKalman>) {
-            const ScalarKalman::State k = filter.state();
-            internal::KalmanState* out = channel->mutable_kalman();
-            out->set_estimate(k.estimate);
-            out->set_estimate_error(k.estimate_error);
-            out->set_gain(k.gain);
-            out->set_started(k.started);
-          } else if constexpr (std::is_same_v<F, TrailingMovingAverage>) {
-            const TrailingMovingAverage::State m = filter.state();
-            internal::MovingAverageState* out = channel->mutable_moving_average();
-            out->mutable_ring()->Add(m.ring.begin(), m.ring.end());
-            out->set_next(m.next);
-            out->set_sum(m.sum);
-            out->set_compensation(m.compensation);
-          } else if constexpr (std::is_same_v<F, OneEuroFilter>) {
-            const OneEuroFilter::State e = filter.state();
-            internal::OneEuroState* out = channel->mutable_one_euro();
-            out->set_value(e.value);
-            out->set_derivative(e.derivative);
-            out->set_frequency(e.frequency);
-            out->set_last_time(e.last_time);
-            out->set_started(e.started);
-            out->set_has_time(e.has_time);
-          } else if constexpr (std::is_same_v<F, ConstantVelocityKalman>) {
-            const ConstantVelocityKalman::State k = filter.state();
-            internal::ConstantVelocityState* out = channel->mutable_constant_velocity();
-            out->set_position(k.position);
-            out->set_velocity(k.velocity);
-            out->set_position_variance(k.position_variance);
-            out->set_covariance(k.covariance);
-            out->set_velocity_variance(k.velocity_variance);
-            out->set_frames_since_first(k.frames_since_first);
-            out->set_started(k.started);
-            out->set_velocity_known(k.velocity_known);
-          } else {
-            channel->set_none(true);
-          }
-        },
-        filters_per_channel_[c]);
+    streams_[c]->Save(*channel);
     if (angles_[c].has_value()) SaveAngles(angles_[c]->state(), *channel->mutable_angles());
-    internal::GapLog* log = channel->mutable_gaps();
-    for (const v1::Gap& gap : gaps_[c].listed) {
-      internal::GapState* g = log->add_listed();
-      g->set_first_frame(gap.first_frame());
-      g->set_frame_count(gap.frame_count());
-      g->set_filled(gap.filled());
-    }
-    log->set_not_listed(gaps_[c].not_listed);
-    log->set_open(gaps_[c].open);
-    const MetricsAccumulator::State m = metrics_[c].state();
-    internal::MetricsState* out = channel->mutable_metrics();
-    series(m.before, *out->mutable_before());
-    series(m.after, *out->mutable_after());
-    out->set_sum_sq_dev(m.sum_sq_dev);
-    out->set_max_abs_dev(m.max_abs_dev);
-    out->set_valid(m.valid);
+    SaveGaps(gaps_[c], *channel->mutable_gaps());
+    SaveMetrics(metrics_[c].state(), *channel->mutable_metrics());
   }
   return state.SerializeAsString();
 }
@@ -267,84 +142,28 @@ absl::Status StreamSession::Resume(const std::string& token) {
     return invalid("does not fit this stream's channels");
   }
   // Restore into copies first, so that a bad token changes nothing.
-  std::vector<ChannelFilter> filters = filters_per_channel_;
+  std::vector<std::unique_ptr<ChannelStream>> streams;
+  for (const auto& stream : streams_) streams.push_back(stream->Clone());
   std::vector<std::optional<AngleUnwrapper>> angles = angles_;
   std::vector<StreamGaps> gaps = gaps_;
   std::vector<MetricsAccumulator> metrics = metrics_;
-  auto series = [](const internal::SeriesState& s) {
-    SmoothnessSeries out;
-    out.sm1 = s.sm1();
-    out.sm2 = s.sm2();
-    out.prev = s.prev();
-    out.prev2 = s.prev2();
-    return out;
-  };
   for (size_t c = 0; c < names_.size(); ++c) {
     const internal::ChannelState& channel = state.channels(static_cast<int>(c));
-    absl::Status restored = std::visit(
-        [&](auto& filter) -> absl::Status {
-          using F = std::decay_t<decltype(filter)>;
-          if constexpr (std::is_same_v<F, ScalarKalman>) {
-            if (!channel.has_kalman()) return invalid("a channel's filter differs");
-            const internal::KalmanState& k = channel.kalman();
-            return filter.Restore({k.estimate(), k.estimate_error(), k.gain(), k.started()});
-          } else if constexpr (std::is_same_v<F, TrailingMovingAverage>) {
-            if (!channel.has_moving_average()) return invalid("a channel's filter differs");
-            const internal::MovingAverageState& m = channel.moving_average();
-            TrailingMovingAverage::State s;
-            s.ring.assign(m.ring().begin(), m.ring().end());
-            s.next = m.next();
-            s.sum = m.sum();
-            s.compensation = m.compensation();
-            return filter.Restore(s);
-          } else if constexpr (std::is_same_v<F, OneEuroFilter>) {
-            if (!channel.has_one_euro()) return invalid("a channel's filter differs");
-            const internal::OneEuroState& e = channel.one_euro();
-            return filter.Restore({e.value(), e.derivative(), e.frequency(), e.last_time(),
-                                   e.started(), e.has_time()});
-          } else if constexpr (std::is_same_v<F, ConstantVelocityKalman>) {
-            if (!channel.has_constant_velocity()) return invalid("a channel's filter differs");
-            const internal::ConstantVelocityState& k = channel.constant_velocity();
-            return filter.Restore({k.position(), k.velocity(), k.position_variance(),
-                                   k.covariance(), k.velocity_variance(), k.frames_since_first(),
-                                   k.started(), k.velocity_known()});
-          } else {
-            return channel.has_none() ? absl::OkStatus() : invalid("a channel's filter differs");
-          }
-        },
-        filters[c]);
-    if (!restored.ok()) return invalid(restored.message());
+    if (absl::Status s = streams[c]->Restore(channel); !s.ok()) return invalid(s.message());
     if (angles[c].has_value() != channel.has_angles()) {
       return invalid("a channel's rotation unwrapping differs");
     }
     if (angles[c].has_value()) {
-      if (absl::Status s = RestoreAngles(channel.angles(), *angles[c]); !s.ok()) {
+      if (absl::Status s = angles[c]->Restore(LoadAngles(channel.angles())); !s.ok()) {
         return invalid(s.message());
       }
     }
-    const internal::GapLog& log = channel.gaps();
-    if (static_cast<size_t>(log.listed_size()) > StreamGaps::kMaxListed || log.not_listed() < 0 ||
-        (log.not_listed() > 0 && static_cast<size_t>(log.listed_size()) < StreamGaps::kMaxListed)) {
-      return invalid("a channel's gap list is not one a stream keeps");
-    }
-    gaps[c] = StreamGaps{};
-    for (const internal::GapState& g : log.listed()) {
-      if (g.first_frame() < 0 || g.frame_count() < 1 ||
-          g.first_frame() + g.frame_count() > state.frames()) {
-        return invalid("a channel's gap lies outside the frames");
-      }
-      v1::Gap& gap = gaps[c].listed.emplace_back();
-      gap.set_first_frame(g.first_frame());
-      gap.set_frame_count(g.frame_count());
-      gap.set_filled(g.filled());
-    }
-    gaps[c].not_listed = log.not_listed();
-    gaps[c].open = log.open();
-    const internal::MetricsState& m = channel.metrics();
-    metrics[c].Restore(
-        {series(m.before()), series(m.after()), m.sum_sq_dev(), m.max_abs_dev(), m.valid()});
+    absl::StatusOr<StreamGaps> log = LoadGaps(channel.gaps(), state.frames());
+    if (!log.ok()) return invalid(log.status().message());
+    gaps[c] = *std::move(log);
+    metrics[c].Restore(LoadMetrics(channel.metrics()));
   }
-  filters_per_channel_ = std::move(filters);
+  streams_ = std::move(streams);
   angles_ = std::move(angles);
   gaps_ = std::move(gaps);
   metrics_ = std::move(metrics);
@@ -388,15 +207,7 @@ absl::Status StreamSession::OnFrames(const v1::StreamFrames& frames, v1::StreamF
     std::optional<AngleUnwrapper>& angles = angles_[c];
     const double x = angles.has_value() ? angles->Unwrap(in[i]) : in[i];
     const double t = frame_rate_ > 0.0 ? FrameTime(frames_ + i / channels, frame_rate_) : 0.0;
-    const double y = std::visit(
-        [x, t](auto& filter) {
-          if constexpr (std::is_same_v<std::decay_t<decltype(filter)>, OneEuroFilter>) {
-            return filter.Filter(x, t);
-          } else {
-            return filter.Filter(x);
-          }
-        },
-        filters_per_channel_[c]);
+    const double y = streams_[c]->Filter(x, t);
     metrics_[c].Add(x, y);  // A rotation's metrics are of the unwrapped signals.
     gaps_[c].Add(frames_ + i / channels, std::isnan(in[i]), !std::isnan(y));
     dst[i] = angles.has_value() ? angles->Rewrap(y) : y;

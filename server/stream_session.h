@@ -4,35 +4,21 @@
 #define SMOOTHD_SERVER_STREAM_SESSION_H_
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
-#include <variant>
 #include <vector>
 
 #include "absl/status/statusor.h"
-#include "core/filters/kalman.h"
-#include "core/filters/kalman_cv.h"
-#include "core/filters/moving_average.h"
-#include "core/filters/one_euro.h"
 #include "core/signal/angles.h"
 #include "core/signal/metrics.h"
 #include "server/channel_plan.h"
+#include "server/filters/filter.h"
 #include "server/limits.h"
+#include "server/stream_gaps.h"
 #include "smoothd/v1/smoothd.pb.h"
 
 namespace smoothd::server {
-
-// One channel's gaps as a stream goes: the first kMaxListed runs listed, the later ones
-// counted, so that a stream of any length keeps O(1) per channel.
-struct StreamGaps {
-  static constexpr size_t kMaxListed = 1000;
-  std::vector<v1::Gap> listed;
-  int64_t not_listed = 0;
-  bool open = false;  // The last frame was missing: the last run goes on.
-
-  // Frame `frame` was missing (or not); `filled`: the output has a value there.
-  void Add(int64_t frame, bool missing, bool filled);
-};
 
 class StreamSession {
  public:
@@ -52,12 +38,6 @@ class StreamSession {
   std::string filters() const { return filters_; }
 
  private:
-  struct PassThrough {
-    double Filter(double x) const { return x; }
-  };
-  using ChannelFilter = std::variant<PassThrough, ScalarKalman, TrailingMovingAverage,
-                                     OneEuroFilter, ConstantVelocityKalman>;
-
   absl::Status OnConfig(const v1::StreamConfig& config);
   absl::Status OnFrames(const v1::StreamFrames& frames, v1::StreamFrames& out);
   std::string ResumeToken() const;
@@ -66,8 +46,8 @@ class StreamSession {
   ServerLimits limits_;
   bool configured_ = false;
   std::vector<std::string> names_;
-  std::vector<std::string> filter_names_;  // Per channel.
-  std::vector<ChannelFilter> filters_per_channel_;
+  std::vector<std::string> filter_names_;                // Per channel.
+  std::vector<std::unique_ptr<ChannelStream>> streams_;  // Per channel: its causal filter.
   // Per channel: a rotation channel's unwrapping (none for the others, or raw_rotations).
   std::vector<std::optional<AngleUnwrapper>> angles_;
   std::vector<StreamGaps> gaps_;

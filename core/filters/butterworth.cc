@@ -6,6 +6,7 @@
 #include <numbers>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "core/signal/gaps.h"
 
@@ -159,18 +160,35 @@ FrameMatrix FilledCopy(const ClipView& clip) {
 
 }  // namespace
 
+const ParamTable<ButterworthParams>& ButterworthParamTable() {
+  static const auto* const table = [] {
+    auto* t = new ParamTable<ButterworthParams>(
+        "butterworth",
+        "Zero-phase Butterworth low-pass, scipy.signal.filtfilt(butter(order, cutoff)): odd "
+        "padding of 3 (order + 1) samples (frames - 1 on shorter clips); gaps interpolated.");
+    t->Add(
+        "order", [](auto& p) -> auto& { return p.order; },
+        ParamSpec()
+            .Range(Between(1, ButterworthParams::kMaxOrder))
+            .Doc("Of the designed filter; forward-backward doubles it."));
+    t->Add(
+        "cutoff_hz", [](auto& p) -> auto& { return p.cutoff_hz; },
+        ParamSpec()
+            .Range(Above(0.0))
+            .Doc("Hz: the -3 dB frequency of the design.")
+            .Limits(absl::StrCat(
+                "below half the frame rate, and where the design keeps its precision (at most ",
+                ButterworthParams::kMaxDigitsLost,
+                " digits lost: at 120 frames per second, order 2 from 0.038 Hz, order 4 from "
+                "1.21 Hz)")));
+    return t;
+  }();
+  return *table;
+}
+
 absl::Status ValidateButterworthParams(const ButterworthParams& params, double frame_rate) {
-  if (params.order < 1 || params.order > ButterworthParams::kMaxOrder) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "butterworth.order = %d: must be between 1 and %d (the forward-backward filter is of "
-        "twice that order)",
-        params.order, ButterworthParams::kMaxOrder));
-  }
+  if (absl::Status s = ButterworthParamTable().Check(params); !s.ok()) return s;
   if (absl::Status s = ValidateClipShape(1, 1, frame_rate); !s.ok()) return s;
-  if (!(std::isfinite(params.cutoff_hz) && params.cutoff_hz > 0.0)) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "butterworth.cutoff_hz = %g: must be a finite frequency above 0 Hz", params.cutoff_hz));
-  }
   if (!(params.cutoff_hz < frame_rate / 2.0)) {
     return absl::InvalidArgumentError(absl::StrFormat(
         "butterworth.cutoff_hz = %g: must be below the Nyquist frequency, %g Hz at %g frames "

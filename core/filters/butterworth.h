@@ -8,6 +8,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/params/param_table.h"
 #include "core/signal/clip.h"
 
 namespace smoothd {
@@ -37,9 +38,13 @@ struct ButterworthParams {
   static constexpr int kMaxOrder = 4;
 };
 
-// Checks 1 <= order <= kMaxOrder, a finite frame rate within clip.h's bounds, and
-// 0 < cutoff_hz < frame_rate / 2 (scipy's 0 < Wn < 1). Does not check ButterworthCutoffRange:
-// ButterworthLowPass does, so that a caller can check the rest before it knows the frame rate.
+// The parameters' table (core/params/param_table.h): "butterworth".
+const ParamTable<ButterworthParams>& ButterworthParamTable();
+
+// Checks the table's ranges (1 <= order <= kMaxOrder, cutoff_hz > 0), a finite frame rate within
+// clip.h's bounds, and cutoff_hz < frame_rate / 2 (scipy's 0 < Wn < 1). Does not check
+// ButterworthCutoffRange: ButterworthLowPass does, so that a caller can check the rest before it
+// knows the frame rate.
 absl::Status ValidateButterworthParams(const ButterworthParams& params, double frame_rate);
 
 // The cutoffs at which ButterworthLowPass accepts `order` at `frame_rate`:

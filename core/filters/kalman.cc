@@ -3,6 +3,7 @@
 #include <cmath>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "core/filters/kalman_step.h"
 
@@ -13,40 +14,51 @@ namespace {
 // would overflow (found by fuzz_core_fits: q = 1.8e308 made every output NaN).
 constexpr double kMaxVariance = 1e100;
 
-absl::Status CheckPositive(const char* field, double v) {
-  if (v > 0.0 && v <= kMaxVariance) return absl::OkStatus();
-  return absl::InvalidArgumentError(
-      absl::StrFormat("kalman.%s = %g: must be > 0 and <= 1e100", field, v));
-}
-
-absl::Status CheckNonNegative(const char* field, double v) {
-  if (v >= 0.0 && v <= kMaxVariance) return absl::OkStatus();
-  return absl::InvalidArgumentError(
-      absl::StrFormat("kalman.%s = %g: must be >= 0 and <= 1e100", field, v));
-}
-
 }  // namespace
 
+const ParamTable<KalmanParams>& KalmanParamTable() {
+  static const auto* const table = [] {
+    auto* t = new ParamTable<KalmanParams>(
+        "kalman", "Scalar Kalman filter per channel (paper Section 2.3, Eqs. 6-8).");
+    t->Add(
+        "measurement_error", [](auto& p) -> auto& { return p.measurement_error; },
+        ParamSpec()
+            .Range(AboveAtMost(0.0, kMaxVariance))
+            .Doc("Emea, a sample's error variance, in squared signal units."));
+    t->Add(
+        "initial_estimate_error", [](auto& p) -> auto& { return p.initial_estimate_error; },
+        ParamSpec()
+            .Range(AboveAtMost(0.0, kMaxVariance))
+            .Doc("Eest at the first step.")
+            .Default(absl::StrCat("measurement_error (textbook), ",
+                                  KalmanParams::kPaperEstimateError, " (paper)")));
+    t->Add(
+        "process_noise", [](auto& p) -> auto& { return p.process_noise; },
+        ParamSpec()
+            .Range(Between(0.0, kMaxVariance))
+            .Doc("q added to Eest every frame (textbook convention), squared units."));
+    t->Add(
+        "adaptive_process_noise", [](auto& p) -> auto& { return p.adaptive_process_noise; },
+        ParamSpec()
+            .Range(Between(0.0, kMaxVariance))
+            .Doc("q_a: adds q_a |EST_t - EST_t-1| to Eest (textbook convention)."));
+    t->Add(
+        "initial_estimate", [](auto& p) -> auto& { return p.initial_estimate; },
+        ParamSpec()
+            .Doc("The estimate before the first measurement.")
+            .Default("the first valid measurement"));
+    t->Add(
+        "convention", [](auto& p) -> auto& { return p.convention; },
+        ParamSpec()
+            .Choices({"textbook", "paper"})
+            .Doc("Textbook (with process noise) or the paper's constant gain (Eest held)."));
+    return t;
+  }();
+  return *table;
+}
+
 absl::Status ValidateKalmanParams(const KalmanParams& params) {
-  if (absl::Status s = CheckPositive("measurement_error", params.measurement_error); !s.ok()) {
-    return s;
-  }
-  if (params.initial_estimate_error.has_value()) {
-    if (absl::Status s = CheckPositive("initial_estimate_error", *params.initial_estimate_error);
-        !s.ok()) {
-      return s;
-    }
-  }
-  if (absl::Status s = CheckNonNegative("process_noise", params.process_noise); !s.ok()) return s;
-  if (absl::Status s = CheckNonNegative("adaptive_process_noise", params.adaptive_process_noise);
-      !s.ok()) {
-    return s;
-  }
-  if (params.initial_estimate.has_value() && !std::isfinite(*params.initial_estimate)) {
-    return absl::InvalidArgumentError(
-        absl::StrFormat("kalman.initial_estimate = %g: must be finite", *params.initial_estimate));
-  }
-  return absl::OkStatus();
+  return KalmanParamTable().Check(params);
 }
 
 absl::StatusOr<ScalarKalman> ScalarKalman::Create(const KalmanParams& params) {

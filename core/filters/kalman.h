@@ -6,6 +6,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/params/param_table.h"
 #include "core/signal/clip.h"
 
 namespace smoothd {
@@ -50,7 +51,11 @@ struct KalmanParams {
   }
 };
 
-// Checks measurement_error > 0, initial_estimate_error > 0, process noises >= 0, all finite.
+// The parameters' table (core/params/param_table.h): "kalman".
+const ParamTable<KalmanParams>& KalmanParamTable();
+
+// Checks the table's ranges: the errors > 0 and the process noises >= 0, all <= 1e100 (past it
+// the estimate error overflows), the initial estimate finite.
 absl::Status ValidateKalmanParams(const KalmanParams& params);
 
 // One channel's filter: explicit state, one step a sample.

@@ -44,13 +44,34 @@ struct StepModel {
 
 }  // namespace
 
+const ParamTable<ConstantVelocityParams>& ConstantVelocityParamTable() {
+  static const auto* const table = [] {
+    auto* t = new ParamTable<ConstantVelocityParams>(
+        "constant_velocity",
+        "Constant-velocity Kalman filter (position and velocity, white-noise acceleration); "
+        "offline followed by the Rauch-Tung-Striebel smoother; needs the frame rate.");
+    t->Add(
+        "measurement_noise", [](auto& p) -> auto& { return p.measurement_noise; },
+        ParamSpec()
+            .Range(Between(kMinMeasurementNoise, kMaxMeasurementNoise))
+            .Doc("A sample's noise standard deviation (not a variance), in its unit."));
+    t->Add(
+        "process_noise", [](auto& p) -> auto& { return p.process_noise; },
+        ParamSpec()
+            .Range(Between(kMinProcessNoise, kMaxProcessNoise))
+            .Doc("The acceleration's spectral density q, unit^2/s^3."));
+    t->Add(
+        "forward_only", [](auto& p) -> auto& { return p.forward_only; },
+        ParamSpec()
+            .Doc("Offline: the causal filter alone, without the smoother.")
+            .Limits("streams are always forward only: leave it unset there"));
+    return t;
+  }();
+  return *table;
+}
+
 absl::Status ValidateConstantVelocityParams(const ConstantVelocityParams& params) {
-  if (absl::Status s = CheckRange("measurement_noise", params.measurement_noise,
-                                  kMinMeasurementNoise, kMaxMeasurementNoise);
-      !s.ok()) {
-    return s;
-  }
-  return CheckRange("process_noise", params.process_noise, kMinProcessNoise, kMaxProcessNoise);
+  return ConstantVelocityParamTable().Check(params);
 }
 
 ConstantVelocityKalman::ConstantVelocityKalman(const ConstantVelocityParams& params,

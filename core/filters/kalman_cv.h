@@ -29,6 +29,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/params/param_table.h"
 #include "core/signal/clip.h"
 
 namespace smoothd {
@@ -44,10 +45,15 @@ struct ConstantVelocityParams {
   // root RZ) to %SM1 = 13.25 (Eq. 10), inside the paper's acceptable 10-15 % (Section 2.4). As a
   // motion: a velocity that wanders by sqrt(q dt) = 65 deg/s in one 120 Hz frame.
   double process_noise = 5e5;
+  // Offline: the causal filter alone, without the RTS smoother. A stream is always forward only.
+  bool forward_only = false;
 };
 
-// measurement_noise finite in [1e-50, 1e50] (so that R stays in [1e-100, 1e100], the house's
-// variance bound) and process_noise finite in [1e-100, 1e100].
+// The parameters' table (core/params/param_table.h): "constant_velocity".
+const ParamTable<ConstantVelocityParams>& ConstantVelocityParamTable();
+
+// The table's ranges: measurement_noise in [1e-50, 1e50] (so that R stays in [1e-100, 1e100],
+// the house's variance bound) and process_noise in [1e-100, 1e100].
 absl::Status ValidateConstantVelocityParams(const ConstantVelocityParams& params);
 
 class ConstantVelocityKalman {

@@ -96,11 +96,36 @@ void TextbookSliding(const double* in, double* out, int64_t frames, int64_t chan
 
 }  // namespace
 
+const ParamTable<MovingAverageParams>& MovingAverageParamTable() {
+  static const auto* const table = [] {
+    auto* t = new ParamTable<MovingAverageParams>(
+        "moving_average",
+        "Moving average (paper Section 2.1): centered (offline) or trailing (causal) window.");
+    t->Add(
+        "window", [](auto& p) -> auto& { return p.window; },
+        ParamSpec()
+            .Range(AtLeast(1))
+            .Doc("Samples in the window.")
+            .Limits("odd when centered; at most the clip's frames"));
+    t->Add(
+        "type", [](auto& p) -> auto& { return p.type; },
+        ParamSpec()
+            .Choices({"trailing", "centered"})
+            .Doc("Centered (the paper's symmetric) or trailing (asymmetric, causal).")
+            .Default("centered; trailing where the filter must be causal (streams)"));
+    t->Add(
+        "convention", [](auto& p) -> auto& { return p.convention; },
+        ParamSpec()
+            .Choices({"textbook", "paper"})
+            .Doc("Textbook (windows truncated at the ends) or the paper's in-place average.")
+            .Limits("the paper's is offline only"));
+    return t;
+  }();
+  return *table;
+}
+
 absl::Status ValidateMovingAverageParams(const MovingAverageParams& params) {
-  if (params.window < 1) {
-    return absl::InvalidArgumentError(
-        absl::StrFormat("moving_average.window = %d: must be at least 1 sample", params.window));
-  }
+  if (absl::Status s = MovingAverageParamTable().Check(params); !s.ok()) return s;
   if (params.type == MovingAverageWindow::kCentered && params.window % 2 == 0) {
     return absl::InvalidArgumentError(absl::StrFormat(
         "moving_average.window = %d: a centered window must be odd (2h + 1 samples)",

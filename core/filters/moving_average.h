@@ -7,6 +7,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/params/param_table.h"
 #include "core/signal/clip.h"
 
 namespace smoothd {
@@ -35,7 +36,11 @@ struct MovingAverageParams {
   MovingAverageConvention convention = MovingAverageConvention::kTextbook;
 };
 
-// Checks window >= 1, odd when centered. Does not know the clip length.
+// The parameters' table (core/params/param_table.h): "moving_average".
+const ParamTable<MovingAverageParams>& MovingAverageParamTable();
+
+// Checks the table's ranges (window >= 1) and an odd window when centered. Does not know the
+// clip length.
 absl::Status ValidateMovingAverageParams(const MovingAverageParams& params);
 
 // Smooths every channel of the clip. NaN samples are left out of the averages they fall in

@@ -30,15 +30,31 @@ double Blend(double a, double x, double s) {
 
 }  // namespace
 
+const ParamTable<OneEuroParams>& OneEuroParamTable() {
+  static const auto* const table = [] {
+    auto* t = new ParamTable<OneEuroParams>(
+        "one_euro",
+        "The 1-euro filter (Casiez, Roussel & Vogel 2012): adaptive low-pass, little lag when "
+        "moving fast; needs the frame rate.");
+    t->Add(
+        "min_cutoff", [](auto& p) -> auto& { return p.min_cutoff; },
+        ParamSpec().Range(Above(0.0)).Doc("Hz: the cutoff at rest."));
+    t->Add(
+        "beta", [](auto& p) -> auto& { return p.beta; },
+        ParamSpec()
+            .Range(AtLeast(0.0))
+            .Doc("The cutoff's increase per unit of speed (Hz per "
+                 "unit/s)."));
+    t->Add(
+        "d_cutoff", [](auto& p) -> auto& { return p.d_cutoff; },
+        ParamSpec().Range(Above(0.0)).Doc("Hz: the cutoff of the speed's own low-pass."));
+    return t;
+  }();
+  return *table;
+}
+
 absl::Status ValidateOneEuroParams(const OneEuroParams& params) {
-  if (absl::Status s = CheckPositive("one_euro.", "min_cutoff", params.min_cutoff); !s.ok()) {
-    return s;
-  }
-  if (!(std::isfinite(params.beta) && params.beta >= 0.0)) {
-    return absl::InvalidArgumentError(
-        absl::StrFormat("one_euro.beta = %g: must be a finite number >= 0", params.beta));
-  }
-  return CheckPositive("one_euro.", "d_cutoff", params.d_cutoff);
+  return OneEuroParamTable().Check(params);
 }
 
 absl::StatusOr<OneEuroFilter> OneEuroFilter::Create(const OneEuroParams& params,

@@ -20,6 +20,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/params/param_table.h"
 #include "core/signal/clip.h"
 
 namespace smoothd {
@@ -37,7 +38,10 @@ struct OneEuroParams {
   double d_cutoff = 1.0;
 };
 
-// min_cutoff and d_cutoff finite and > 0, beta finite and >= 0.
+// The parameters' table (core/params/param_table.h): "one_euro".
+const ParamTable<OneEuroParams>& OneEuroParamTable();
+
+// The table's ranges: min_cutoff and d_cutoff finite and > 0, beta finite and >= 0.
 absl::Status ValidateOneEuroParams(const OneEuroParams& params);
 
 class OneEuroFilter {

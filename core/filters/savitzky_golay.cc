@@ -114,17 +114,34 @@ absl::Status ValidateDerivative(const SavitzkyGolayParams& params, int derivativ
 
 }  // namespace
 
+const ParamTable<SavitzkyGolayParams>& SavitzkyGolayParamTable() {
+  static const auto* const table = [] {
+    auto* t = new ParamTable<SavitzkyGolayParams>(
+        "savitzky_golay",
+        "Savitzky-Golay, scipy.signal.savgol_filter(mode='interp'); gaps interpolated.");
+    t->Add(
+        "window", [](auto& p) -> auto& { return p.window; },
+        ParamSpec()
+            .Range(AtLeast(1))
+            .Doc("Samples in the window, centered on the output sample.")
+            .Limits("odd; above polyorder; at most the clip's frames"));
+    t->Add(
+        "polyorder", [](auto& p) -> auto& { return p.polyorder; },
+        ParamSpec()
+            .Range(Between(0, SavitzkyGolayParams::kMaxPolyorder))
+            .Doc("The local polynomial's degree.")
+            .Limits("below window"));
+    return t;
+  }();
+  return *table;
+}
+
 absl::Status ValidateSavitzkyGolayParams(const SavitzkyGolayParams& params, int64_t frames) {
-  if (params.window < 1 || params.window % 2 == 0) {
+  if (absl::Status s = SavitzkyGolayParamTable().Check(params); !s.ok()) return s;
+  if (params.window % 2 == 0) {
     return absl::InvalidArgumentError(absl::StrFormat(
-        "savitzky_golay.window = %d: must be odd and at least 1 (2h + 1 samples centered on "
-        "the output sample)",
+        "savitzky_golay.window = %d: must be odd (2h + 1 samples centered on the output sample)",
         params.window));
-  }
-  if (params.polyorder < 0 || params.polyorder > SavitzkyGolayParams::kMaxPolyorder) {
-    return absl::InvalidArgumentError(
-        absl::StrFormat("savitzky_golay.polyorder = %d: must be between 0 and %d", params.polyorder,
-                        SavitzkyGolayParams::kMaxPolyorder));
   }
   if (params.polyorder >= params.window) {
     return absl::InvalidArgumentError(absl::StrFormat(

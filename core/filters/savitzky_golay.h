@@ -10,6 +10,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/params/param_table.h"
 #include "core/signal/clip.h"
 
 namespace smoothd {
@@ -32,8 +33,12 @@ struct SavitzkyGolayParams {
   static constexpr int kMaxPolyorder = 10;
 };
 
-// Checks window odd and >= 1, 0 <= polyorder <= kMaxPolyorder, polyorder < window and
-// window <= frames (pass the largest int64_t to check the rest before the clip is known).
+// The parameters' table (core/params/param_table.h): "savitzky_golay".
+const ParamTable<SavitzkyGolayParams>& SavitzkyGolayParamTable();
+
+// Checks the table's ranges (window >= 1, 0 <= polyorder <= kMaxPolyorder), window odd,
+// polyorder < window and window <= frames (pass the largest int64_t to check the rest before the
+// clip is known).
 absl::Status ValidateSavitzkyGolayParams(const SavitzkyGolayParams& params, int64_t frames);
 
 // The weights w of the window's samples x[0..window-1] (window order, scipy's use='dot') such

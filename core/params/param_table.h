@@ -236,8 +236,9 @@ class ParamTable {
   }
 
   // Every row of `inner`, a table of the struct behind `access` (a std::optional<Inner>, or an
-  // Inner member), its names prefixed with `path` + ".". Reading a row of an absent optional
-  // gives nullopt; writing one makes it present.
+  // Inner member), its names prefixed with `path` + "." (none when `path` is empty: the rows
+  // stand at this table's level). Reading a row of an absent optional gives nullopt; writing
+  // one makes it present.
   template <typename Inner, typename Access>
   ParamTable& AddNested(const std::string& path, Access access, const ParamTable<Inner>& inner) {
     using Field = std::remove_cvref_t<decltype(access(std::declval<P&>()))>;
@@ -249,7 +250,7 @@ class ParamTable {
     }
     for (const Param<Inner>& row : inner.params()) {
       ParamInfo info = row.info();
-      info.name = path + "." + info.name;
+      if (!path.empty()) info.name = path + "." + info.name;
       auto get = [access, row](const P& p) -> std::optional<ParamValue> {
         if constexpr (kOptional) {
           if (!access(p).has_value()) return std::nullopt;

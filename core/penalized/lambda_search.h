@@ -14,12 +14,15 @@
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "absl/functional/function_ref.h"
 #include "absl/status/status.h"
 #include "absl/strings/string_view.h"
 #include "absl/types/span.h"
+#include "core/params/param_table.h"
 #include "core/signal/clip.h"
 #include "core/signal/gaps.h"
 
@@ -49,6 +52,27 @@ constexpr double kMaxLambda = 1e12;  // Upper end of the search and of a given l
 // tests' signals a 0.01-decade step from the chosen lambda changes the MSE by < 0.4 %.
 constexpr double kLambdaGridStep = 1.0;
 constexpr double kLambdaTolerance = 0.01;
+
+// The rows `lambda` and `criterion` of a smoother whose P has both (std::optional<double>
+// lambda, in (0, kMaxLambda]; LambdaCriterion criterion), as the Whittaker smoother's and the
+// P-spline's tables list them; `lambda_doc` says what lambda weighs.
+template <typename P>
+void AddLambdaRows(ParamTable<P>& table, std::string lambda_doc) {
+  table.Add(
+      "lambda", [](auto& p) -> auto& { return p.lambda; },
+      ParamSpec()
+          .Range(AboveAtMost(0.0, kMaxLambda))
+          .Doc(std::move(lambda_doc))
+          .Limits("one too small for the clip's gaps (or a P-spline's knots) leaves the "
+                  "system numerically singular: refused")
+          .Default("chosen by criterion"));
+  table.Add(
+      "criterion", [](auto& p) -> auto& { return p.criterion; },
+      ParamSpec()
+          .Choices({"gcv", "leave_one_out"})
+          .Doc("How lambda is chosen when not given.")
+          .Limits("not read when lambda is given"));
+}
 
 // n RSS / (n - trace)^2; +Inf when n - trace <= 1e-9 n (no residual degrees of freedom left:
 // the smoother interpolates and the criterion is undefined).

@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "Eigen/Dense"
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "core/linalg/band_ldlt.h"
 #include "core/linalg/band_qr.h"
@@ -345,26 +346,43 @@ class Group {
 
 }  // namespace
 
+const ParamTable<PSplineParams>& PSplineParamTable() {
+  static const auto* const table = [] {
+    auto* t = new ParamTable<PSplineParams>(
+        "pspline",
+        "P-spline (Eilers & Marx 1996): many knots and a difference penalty on the control "
+        "points, lambda chosen per channel by GCV or leave-one-out; fills gaps.");
+    t->Add(
+        "degree", [](auto& p) -> auto& { return p.degree; }, SplineDegreeSpec());
+    t->Add(
+        "control_points", [](auto& p) -> auto& { return p.control_points; },
+        ParamSpec()
+            .Range(AtLeast(0))
+            .Doc("Control points m; 0 for the default rule.")
+            .Limits("0, or degree + 1 to the clip's frames")
+            .Default(absl::StrCat(PSplineParams::kDefaultKnotsPerSecond,
+                                  " knot spans a second + degree")));
+    t->Add(
+        "penalty_order", [](auto& p) -> auto& { return p.penalty_order; },
+        ParamSpec()
+            .Range(Between(1, kMaxDifferenceOrder))
+            .Doc("d, the order of the differences penalized."));
+    AddLambdaRows(*t, "The penalty weight; set to fix it.");
+    t->Add(
+        "derivatives", [](auto& p) -> auto& { return p.derivatives; }, CurveDerivativesSpec());
+    return t;
+  }();
+  return *table;
+}
+
 absl::Status ValidatePSplineParams(const PSplineParams& params) {
-  if (params.degree < 1 || params.degree > kMaxBSplineDegree) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "pspline.degree = %d: must be between 1 and %d", params.degree, kMaxBSplineDegree));
-  }
+  if (absl::Status s = PSplineParamTable().Check(params); !s.ok()) return s;
   if (params.control_points != 0 && params.control_points < params.degree + 1) {
     return absl::InvalidArgumentError(absl::StrFormat(
         "pspline.control_points = %d is below degree + 1 = %d (0 chooses the default)",
         params.control_points, params.degree + 1));
   }
-  if (params.penalty_order < 1 || params.penalty_order > kMaxDifferenceOrder) {
-    return absl::InvalidArgumentError(
-        absl::StrFormat("pspline.penalty_order = %d: must be between 1 and %d",
-                        params.penalty_order, kMaxDifferenceOrder));
-  }
-  if (params.lambda.has_value() && !(*params.lambda > 0.0 && *params.lambda <= kMaxLambda)) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "pspline.lambda = %g: must be a finite number > 0 and <= %g", *params.lambda, kMaxLambda));
-  }
-  return ValidateCriterion(params.criterion, "pspline.criterion");
+  return absl::OkStatus();
 }
 
 int64_t DefaultPSplineControlPoints(int degree, int64_t frames, double frame_rate) {

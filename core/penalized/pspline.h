@@ -39,6 +39,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "core/linalg/difference_penalty.h"
+#include "core/params/param_table.h"
 #include "core/penalized/lambda_search.h"
 #include "core/signal/clip.h"
 #include "core/spline/bspline_basis.h"
@@ -58,6 +59,9 @@ struct PSplineParams {
   // is chosen by `criterion` over [kMinLambda, kMaxLambda] (lambda_search.h).
   std::optional<double> lambda;
   LambdaCriterion criterion = LambdaCriterion::kGcv;
+  // The curve's derivatives the caller evaluates besides it (per second): 0, 1 (velocity) or 2
+  // (and acceleration). The fit does not depend on it.
+  int derivatives = 0;
 
   // The default knot spacing: 40 spans a second, one knot every 3 frames at the paper's 120 Hz
   // (denser than Ruppert's 2002 default of one knot per 4 samples, capped there at 35 knots for
@@ -70,8 +74,12 @@ struct PSplineParams {
   static constexpr double kDefaultKnotsPerSecond = 40.0;
 };
 
-// Checks the degree (1..7), control_points (0, or >= degree + 1), the penalty order (1..4), the
-// lambda (finite, in (0, kMaxLambda]) and the criterion; messages name the field.
+// The parameters' table (core/params/param_table.h): "pspline".
+const ParamTable<PSplineParams>& PSplineParamTable();
+
+// Checks the table's ranges (the degree 1..7, control_points >= 0, the penalty order 1..4, the
+// lambda finite in (0, kMaxLambda], the criterion, derivatives 0..2) and control_points 0 or
+// >= degree + 1; messages name the field.
 absl::Status ValidatePSplineParams(const PSplineParams& params);
 
 // ceil(duration x kDefaultKnotsPerSecond) knot spans, i.e. that + degree control points,

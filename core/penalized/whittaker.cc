@@ -155,17 +155,25 @@ class Group {
 
 }  // namespace
 
+const ParamTable<WhittakerParams>& WhittakerParamTable() {
+  static const auto* const table = [] {
+    auto* t = new ParamTable<WhittakerParams>(
+        "whittaker",
+        "Whittaker smoother (Eilers 2003): penalized least squares on the samples, lambda chosen "
+        "per channel by GCV or leave-one-out; fills gaps.");
+    t->Add(
+        "order", [](auto& p) -> auto& { return p.order; },
+        ParamSpec()
+            .Range(Between(1, kMaxDifferenceOrder))
+            .Doc("d, the order of the differences penalized."));
+    AddLambdaRows(*t, "The penalty weight (per sample); set to fix it.");
+    return t;
+  }();
+  return *table;
+}
+
 absl::Status ValidateWhittakerParams(const WhittakerParams& params) {
-  if (params.order < 1 || params.order > kMaxDifferenceOrder) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "whittaker.order = %d: must be between 1 and %d", params.order, kMaxDifferenceOrder));
-  }
-  if (params.lambda.has_value() && !(*params.lambda > 0.0 && *params.lambda <= kMaxLambda)) {
-    return absl::InvalidArgumentError(
-        absl::StrFormat("whittaker.lambda = %g: must be a finite number > 0 and <= %g",
-                        *params.lambda, kMaxLambda));
-  }
-  return ValidateCriterion(params.criterion, "whittaker.criterion");
+  return WhittakerParamTable().Check(params);
 }
 
 absl::StatusOr<WhittakerFit> FitWhittaker(const ClipView& clip, const WhittakerParams& params) {

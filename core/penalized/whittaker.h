@@ -31,6 +31,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "core/linalg/difference_penalty.h"
+#include "core/params/param_table.h"
 #include "core/penalized/lambda_search.h"
 #include "core/signal/clip.h"
 
@@ -47,8 +48,11 @@ struct WhittakerParams {
   LambdaCriterion criterion = LambdaCriterion::kGcv;
 };
 
-// Checks the order (1..kMaxDifferenceOrder), the lambda (finite, in (0, kMaxLambda]) and the
-// criterion; messages name the field ("whittaker.lambda = -1: ...").
+// The parameters' table (core/params/param_table.h): "whittaker".
+const ParamTable<WhittakerParams>& WhittakerParamTable();
+
+// Checks the table's ranges: the order (1..kMaxDifferenceOrder), the lambda (finite, in (0,
+// kMaxLambda]) and the criterion; messages name the field ("whittaker.lambda = -1: ...").
 absl::Status ValidateWhittakerParams(const WhittakerParams& params);
 
 // A penalized smoother's output and, per channel, what it chose.

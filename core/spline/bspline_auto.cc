@@ -281,33 +281,55 @@ absl::Status Evaluate(const ClipView& clip, const ChannelMatrix& by_channel,
 
 }  // namespace
 
+const ParamTable<AutoControlPointsParams>& AutoControlPointsParamTable() {
+  static const auto* const table = [] {
+    auto* t = new ParamTable<AutoControlPointsParams>(
+        "auto_control_points",
+        "m chosen per channel: by generalized cross-validation, or so that %SM1 falls in "
+        "[min_pct_sm1, max_pct_sm1].");
+    t->Add(
+        "criterion", [](auto& p) -> auto& { return p.criterion; },
+        ParamSpec()
+            .Choices({"gcv", "sm1_band"})
+            .Doc("m chosen per channel: by generalized cross-validation, or so that %SM1 falls "
+                 "in [min_pct_sm1, max_pct_sm1]."));
+    t->Add(
+        "min_pct_sm1", [](auto& p) -> auto& { return p.min_pct_sm1; },
+        ParamSpec()
+            .Range(AtLeastBelow(0.0, 100.0))
+            .Doc("SM1_BAND: the band's lower end (the paper's 10 %).")
+            .Limits("below max_pct_sm1"));
+    t->Add(
+        "max_pct_sm1", [](auto& p) -> auto& { return p.max_pct_sm1; },
+        ParamSpec()
+            .Range(AboveAtMost(0.0, 100.0))
+            .Doc("SM1_BAND: the band's upper end (the paper's 15 %).")
+            .Limits("above min_pct_sm1"));
+    t->Add(
+        "min_control_points", [](auto& p) -> auto& { return p.min_control_points; },
+        ParamSpec()
+            .Range(AtLeast(0))
+            .Doc("The smallest m tried; 0: degree + 1.")
+            .Default("degree + 1"));
+    t->Add(
+        "max_control_points", [](auto& p) -> auto& { return p.max_control_points; },
+        ParamSpec()
+            .Range(AtLeast(0))
+            .Doc("The largest m tried (capped at each channel's valid samples); 0: half the "
+                 "valid samples.")
+            .Limits("at least min_control_points when both are set")
+            .Default("half the valid samples"));
+    return t;
+  }();
+  return *table;
+}
+
 absl::Status ValidateAutoControlPointsParams(const AutoControlPointsParams& params) {
-  if (params.criterion != ControlPointCriterion::kGcv &&
-      params.criterion != ControlPointCriterion::kSm1Band) {
-    return absl::InvalidArgumentError(
-        absl::StrFormat("auto_control_points.criterion = %d: not a known criterion",
-                        static_cast<int>(params.criterion)));
-  }
-  if (!(params.min_pct_sm1 >= 0.0 && params.min_pct_sm1 < 100.0)) {
-    return absl::InvalidArgumentError(
-        absl::StrFormat("auto_control_points.min_pct_sm1 = %g: must be at least 0 and below 100",
-                        params.min_pct_sm1));
-  }
+  if (absl::Status s = AutoControlPointsParamTable().Check(params); !s.ok()) return s;
   if (!(params.max_pct_sm1 > params.min_pct_sm1 && params.max_pct_sm1 <= 100.0)) {
     return absl::InvalidArgumentError(absl::StrFormat(
         "auto_control_points.max_pct_sm1 = %g: must be above min_pct_sm1 = %g and at most 100",
         params.max_pct_sm1, params.min_pct_sm1));
-  }
-  if (params.min_control_points < 0) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "auto_control_points.min_control_points = %d: must be 0 (degree + 1) or positive",
-        params.min_control_points));
-  }
-  if (params.max_control_points < 0) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "auto_control_points.max_control_points = %d: must be 0 (half the valid samples) or "
-        "positive",
-        params.max_control_points));
   }
   if (params.min_control_points > 0 && params.max_control_points > 0 &&
       params.max_control_points < params.min_control_points) {

@@ -51,6 +51,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/params/param_table.h"
 #include "core/signal/clip.h"
 #include "core/signal/gaps.h"
 #include "core/spline/bspline_curve.h"
@@ -77,9 +78,12 @@ struct AutoControlPointsParams {
   int64_t max_control_points = 0;
 };
 
-// Checks the criterion, 0 <= min_pct_sm1 < max_pct_sm1 <= 100 (finite), the control-point
-// bounds >= 0 and max >= min when both are set. The degree and the clip are checked by
-// FitBSplineAuto.
+// The parameters' table (core/params/param_table.h): "auto_control_points".
+const ParamTable<AutoControlPointsParams>& AutoControlPointsParamTable();
+
+// Checks the table's ranges (the criterion, 0 <= min_pct_sm1 < 100, 0 < max_pct_sm1 <= 100, the
+// control-point bounds >= 0), min_pct_sm1 < max_pct_sm1 and max >= min when both are set. The
+// degree and the clip are checked by FitBSplineAuto.
 absl::Status ValidateAutoControlPointsParams(const AutoControlPointsParams& params);
 
 // One channel's fitted spline, on its own knots (clamped uniform over the clip, as

@@ -10,10 +10,16 @@
 #include <vector>
 
 #include "absl/types/span.h"
+#include "core/params/param_table.h"
 
 namespace smoothd {
 
 constexpr int kMaxBSplineDegree = 7;
+
+// A spline's degree as a parameter (the B-spline's and the P-spline's tables): 1..7.
+inline ParamSpec SplineDegreeSpec() {
+  return ParamSpec().Range(Between(1, kMaxBSplineDegree)).Doc("Polynomial degree p.");
+}
 
 // A clamped knot vector: p + 1 equal knots at each end, m + p + 1 knots in all for m basis
 // functions (control points).

@@ -9,6 +9,14 @@
 
 namespace smoothd {
 
+// The derivatives a caller asks of a fitted curve as a parameter (the B-spline's and the
+// P-spline's tables): 0 none, 1 velocity, 2 velocity and acceleration.
+inline ParamSpec CurveDerivativesSpec() {
+  return ParamSpec()
+      .Range(Between(0, 2))
+      .Doc("0 none, 1 velocity, 2 velocity and acceleration (per second).");
+}
+
 class BSplineCurve {
  public:
   // coefficients: control points x channels (row-major, one row a control point).

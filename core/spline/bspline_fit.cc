@@ -151,24 +151,43 @@ GapPenalty GapPenaltyBand(const KnotVector& knots, int64_t frames, double frame_
   return out;
 }
 
+const ParamTable<BSplineParams>& BSplineParamTable() {
+  static const auto* const table = [] {
+    auto* t = new ParamTable<BSplineParams>(
+        "bspline",
+        "Least-squares B-spline (paper Section 2.2): smooth to the degree, fills gaps, gives "
+        "velocities and accelerations.");
+    t->Add(
+        "degree", [](auto& p) -> auto& { return p.degree; }, SplineDegreeSpec());
+    t->Add(
+        "control_points", [](auto& p) -> auto& { return p.control_points; },
+        ParamSpec()
+            .Doc("Control points m.")
+            .Limits("degree + 1 to the valid samples of every channel")
+            .Default("required"));
+    t->Add(
+        "gap_penalty", [](auto& p) -> auto& { return p.gap_penalty; },
+        ParamSpec()
+            .Range(Between(1e-12, 1.0))
+            .Doc("Floor: relative weight of the control points' second-difference penalty of "
+                 "a fit regularized by its gaps."));
+    t->Add(
+        "gap_curvature_weight", [](auto& p) -> auto& { return p.gap_curvature_weight; },
+        ParamSpec()
+            .Range(Between(0.0, 1e8))
+            .Doc("Weight (a sample's is 1) of the curve's second differences across missing "
+                 "frames, where a gap empties a knot span: the fill is the smoothest curve."));
+    return t;
+  }();
+  return *table;
+}
+
 absl::Status ValidateBSplineParams(const BSplineParams& params) {
-  if (params.degree < 1 || params.degree > kMaxBSplineDegree) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "bspline.degree = %d: must be between 1 and %d", params.degree, kMaxBSplineDegree));
-  }
+  if (absl::Status s = BSplineParamTable().Check(params); !s.ok()) return s;
   if (params.control_points < params.degree + 1) {
     return absl::InvalidArgumentError(
         absl::StrFormat("bspline.control_points = %d is below degree + 1 = %d",
                         params.control_points, params.degree + 1));
-  }
-  if (!(params.gap_penalty >= 1e-12 && params.gap_penalty <= 1.0)) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "bspline.gap_penalty = %g: must be between 1e-12 and 1", params.gap_penalty));
-  }
-  if (!(params.gap_curvature_weight >= 0.0 && params.gap_curvature_weight <= 1e8)) {
-    return absl::InvalidArgumentError(
-        absl::StrFormat("bspline.gap_curvature_weight = %g: must be between 0 and 1e8",
-                        params.gap_curvature_weight));
   }
   return absl::OkStatus();
 }

@@ -44,6 +44,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"
+#include "core/params/param_table.h"
 #include "core/signal/clip.h"
 #include "core/signal/gaps.h"
 #include "core/spline/bspline_basis.h"
@@ -73,8 +74,12 @@ struct BSplineParams {
   static constexpr double kWeakSupport = 1e-4;
 };
 
-// Checks the degree (1..7), control_points >= degree + 1, the gap penalty (1e-12..1) and the gap
-// curvature weight (0..1e8).
+// The parameters' table (core/params/param_table.h): "bspline", the fit's own rows (the
+// smoother's, bspline_smoother.h, adds how m is given and the robust fit).
+const ParamTable<BSplineParams>& BSplineParamTable();
+
+// Checks the table's ranges (the degree 1..7, the gap penalty 1e-12..1, the gap curvature weight
+// 0..1e8) and control_points >= degree + 1.
 absl::Status ValidateBSplineParams(const BSplineParams& params);
 
 struct BSplineFit {

@@ -5,6 +5,7 @@
 #include <optional>
 #include <utility>
 
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "core/linalg/band_ldlt.h"
 #include "core/spline/bspline_design.h"
@@ -187,21 +188,36 @@ class ChannelIrls {
 
 }  // namespace
 
+const ParamTable<RobustParams>& RobustParamTable() {
+  static const auto* const table = [] {
+    auto* t = new ParamTable<RobustParams>(
+        "robust", "Iteratively reweighted least squares that ignores spikes.");
+    t->Add(
+        "loss", [](auto& p) -> auto& { return p.loss; },
+        ParamSpec()
+            .Choices({"huber", "tukey"})
+            .Doc("When robust is set: iteratively reweighted least squares that ignores "
+                 "spikes."));
+    t->Add(
+        "tuning", [](auto& p) -> auto& { return p.tuning; },
+        ParamSpec()
+            .Range(AtLeast(0.0))
+            .Doc("In units of the residuals' robust scale (1.4826 MAD); 0: the loss's "
+                 "95 %-efficiency constant.")
+            .Default(absl::StrCat(RobustParams::kHuberTuning, " (Huber), ",
+                                  RobustParams::kTukeyTuning, " (Tukey)")));
+    t->Add(
+        "max_iterations", [](auto& p) -> auto& { return p.max_iterations; },
+        ParamSpec()
+            .Range(Between(1, RobustParams::kMaxIterations))
+            .Doc("Reweighting passes at most, per stage (Tukey starts from Huber)."));
+    return t;
+  }();
+  return *table;
+}
+
 absl::Status ValidateRobustParams(const RobustParams& params) {
-  if (params.loss != RobustLoss::kHuber && params.loss != RobustLoss::kTukey) {
-    return absl::InvalidArgumentError(
-        absl::StrFormat("robust.loss = %d: not a known loss", static_cast<int>(params.loss)));
-  }
-  if (!(params.tuning >= 0.0 && std::isfinite(params.tuning))) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "robust.tuning = %g: must be 0 (the 95 %%-efficiency constant) or finite and positive",
-        params.tuning));
-  }
-  if (params.max_iterations < 1 || params.max_iterations > RobustParams::kMaxIterations) {
-    return absl::InvalidArgumentError(
-        absl::StrFormat("robust.max_iterations = %d: must be between 1 and %d",
-                        params.max_iterations, RobustParams::kMaxIterations));
-  }
+  if (absl::Status s = RobustParamTable().Check(params); !s.ok()) return s;
   if (!(params.tolerance > 0.0 && params.tolerance < 1.0)) {
     return absl::InvalidArgumentError(
         absl::StrFormat("robust.tolerance = %g: must be above 0 and below 1", params.tolerance));

@@ -34,6 +34,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/params/param_table.h"
 #include "core/signal/clip.h"
 #include "core/spline/bspline_auto.h"
 #include "core/spline/bspline_fit.h"
@@ -66,8 +67,12 @@ struct RobustParams {
   }
 };
 
-// Checks the loss, tuning (0 or finite > 0), 1 <= max_iterations <= kMaxIterations and
-// 0 < tolerance < 1.
+// The parameters' table (core/params/param_table.h): "robust" (tolerance is not a row: no
+// request sets it).
+const ParamTable<RobustParams>& RobustParamTable();
+
+// Checks the table's ranges (the loss, tuning finite >= 0, 1 <= max_iterations <=
+// kMaxIterations) and 0 < tolerance < 1.
 absl::Status ValidateRobustParams(const RobustParams& params);
 
 struct RobustChoice {  // Per channel.

@@ -199,7 +199,7 @@ std::vector<ClipCase> ClipCases() {
        "header.review_max_pct_sm1 = inf: must be finite"},
       // Moving average.
       {"WindowZero", WithFilter(MovingAverageWith([](v1::MovingAverage& m) { m.set_window(0); })),
-       kInvalid, "header.filter.moving_average.window = 0: must be at least 1 sample"},
+       kInvalid, "header.filter.moving_average.window = 0: must be >= 1"},
       {"EvenCenteredWindow",
        WithFilter(MovingAverageWith([](v1::MovingAverage& m) { m.set_window(4); })), kInvalid,
        "header.filter.moving_average.window = 4: a centered window must be odd (2h + 1 samples)"},
@@ -280,15 +280,12 @@ std::vector<ClipCase> ClipCases() {
        "header.filter.bspline.control_points_per_second = 200 gives 17 control points for the "
        "clip's 10 frames (0.083 s): at most one per sample"},
       {"DerivativesThree", WithFilter(BSplineWith([](v1::BSpline& b) { b.set_derivatives(3); })),
-       kInvalid,
-       "header.filter.bspline.derivatives = 3: must be 0 (none), 1 (velocity) or 2 (and "
-       "acceleration)"},
+       kInvalid, "header.filter.bspline.derivatives = 3: must be between 0 and 2"},
       {"DerivativesNegative",
        WithFilter(BSplineWith([](v1::BSpline& b) { b.set_derivatives(-1); })), kInvalid,
-       "header.filter.bspline.derivatives = -1: must be 0 (none), 1 (velocity) or 2 (and "
-       "acceleration)"},
+       "header.filter.bspline.derivatives = -1: must be between 0 and 2"},
       {"GapPenaltyZero", WithFilter(BSplineWith([](v1::BSpline& b) { b.set_gap_penalty(0); })),
-       kInvalid, "header.filter.bspline.gap_penalty = 0: must be between 1e-12 and 1"},
+       kInvalid, "header.filter.bspline.gap_penalty = 0: must be >= 1e-12 and <= 1"},
       // Kalman.
       {"MeasurementErrorZero",
        WithFilter(KalmanWith([](v1::Kalman& k) { k.set_measurement_error(0); })), kInvalid,
@@ -431,11 +428,11 @@ std::vector<StreamCase> StreamCases() {
       // Filters a stream cannot run.
       {"BSpline", WithStreamFilter(BSplineSpec(6)), kInvalid,
        "config.filter.bspline: a B-spline fits whole clips; use SmoothClip, or a causal filter "
-       "(kalman, constant_velocity, one_euro, moving_average, none) here"},
+       "(none, moving_average, kalman, one_euro, constant_velocity) here"},
       {"BSplineOverride",
        WithConfig([&](v1::StreamConfig& c) { *c.add_overrides() = bspline_override; }), kInvalid,
        "config.overrides[0].filter.bspline: a B-spline fits whole clips; use SmoothClip, or a "
-       "causal filter (kalman, constant_velocity, one_euro, moving_average, none) here"},
+       "causal filter (none, moving_average, kalman, one_euro, constant_velocity) here"},
       {"CenteredMovingAverage", WithStreamFilter(MovingAverageSpec(3, v1::WINDOW_TYPE_CENTERED)),
        kInvalid,
        "config.filter.moving_average.type = WINDOW_TYPE_CENTERED: a stream needs a causal "
@@ -446,7 +443,7 @@ std::vector<StreamCase> StreamCases() {
        "config.filter.moving_average.convention = CONVENTION_PAPER: the paper's in-place "
        "average is offline only; a stream uses CONVENTION_TEXTBOOK"},
       {"WindowZero", WithStreamFilter(MovingAverageSpec(0, v1::WINDOW_TYPE_TRAILING)), kInvalid,
-       "config.filter.moving_average.window = 0: must be at least 1 sample"},
+       "config.filter.moving_average.window = 0: must be >= 1"},
       {"UnknownWindowType", WithStreamFilter(MovingAverageSpec(3, static_cast<v1::WindowType>(7))),
        kInvalid, "config.filter.moving_average.type = 7: not a WindowType"},
       {"MeasurementErrorZero",

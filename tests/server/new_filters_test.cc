@@ -238,7 +238,7 @@ TEST_F(NewFiltersTest, GapPenaltiesReachTheFit) {
   bad.mutable_bspline()->set_gap_curvature_weight(-1.0);
   const ClipCall call = RunClip(server_.stub(), SimpleHeader(1, bad), clip, 50);
   EXPECT_EQ(call.status.error_message(),
-            "header.filter.bspline.gap_curvature_weight = -1: must be between 0 and 1e8");
+            "header.filter.bspline.gap_curvature_weight = -1: must be >= 0 and <= 1e8");
 }
 
 // A yaw turning steadily through +-180 degrees, in (-180, 180], with noise: the true angle is
@@ -516,8 +516,8 @@ TEST_F(NewFiltersTest, StreamsRejectOfflineFiltersAndNeedTheFrameRateForTimedOne
   EXPECT_EQ(run.status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_EQ(run.status.error_message(),
             "config.filter.whittaker: the Whittaker smoother solves for whole clips; use "
-            "SmoothClip, or a causal filter (kalman, constant_velocity, one_euro, "
-            "moving_average, none) here");
+            "SmoothClip, or a causal filter (none, moving_average, kalman, one_euro, "
+            "constant_velocity) here");
 
   v1::FilterSpec euro;
   euro.mutable_one_euro();

@@ -108,7 +108,10 @@ TEST(CapabilitiesTest, ReportsEveryFilterWithCoreDefaultsAndTheLimitsGiven) {
   EXPECT_EQ(FindParameter(bs, "degree")->min(), 1.0);
   EXPECT_EQ(FindParameter(bs, "degree")->max(), kMaxBSplineDegree);
   EXPECT_EQ(DefaultOf(bs, "gap_penalty"), BSplineParams{}.gap_penalty);
-  EXPECT_TRUE(FindParameter(bs, "gap_penalty")->min_exclusive());
+  // The range validation enforces (core's table): [1e-12, 1] (this reported "> 0" once).
+  EXPECT_EQ(FindParameter(bs, "gap_penalty")->min(), 1e-12);
+  EXPECT_FALSE(FindParameter(bs, "gap_penalty")->min_exclusive());
+  EXPECT_EQ(FindParameter(bs, "gap_penalty")->max(), 1.0);
   EXPECT_EQ(DefaultOf(bs, "derivatives"), 0.0);
   EXPECT_EQ(FindParameter(bs, "derivatives")->min(), 0.0);
   EXPECT_EQ(FindParameter(bs, "derivatives")->max(), 2.0);

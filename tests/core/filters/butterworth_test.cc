@@ -340,20 +340,13 @@ TEST(ButterworthTest, InvalidParametersNameTheFieldAndTheReason) {
   auto message = [](ButterworthParams params, double rate) {
     return std::string(ValidateButterworthParams(params, rate).message());
   };
-  EXPECT_EQ(message({0, 6.0}, 120.0),
-            "butterworth.order = 0: must be between 1 and 4 (the forward-backward filter is of "
-            "twice that order)");
-  EXPECT_EQ(message({5, 6.0}, 120.0),
-            "butterworth.order = 5: must be between 1 and 4 (the forward-backward filter is of "
-            "twice that order)");
-  EXPECT_EQ(message({2, 0.0}, 120.0),
-            "butterworth.cutoff_hz = 0: must be a finite frequency above 0 Hz");
-  EXPECT_EQ(message({2, -3.0}, 120.0),
-            "butterworth.cutoff_hz = -3: must be a finite frequency above 0 Hz");
-  EXPECT_EQ(message({2, NAN}, 120.0),
-            "butterworth.cutoff_hz = nan: must be a finite frequency above 0 Hz");
+  EXPECT_EQ(message({0, 6.0}, 120.0), "butterworth.order = 0: must be between 1 and 4");
+  EXPECT_EQ(message({5, 6.0}, 120.0), "butterworth.order = 5: must be between 1 and 4");
+  EXPECT_EQ(message({2, 0.0}, 120.0), "butterworth.cutoff_hz = 0: must be a finite number > 0");
+  EXPECT_EQ(message({2, -3.0}, 120.0), "butterworth.cutoff_hz = -3: must be a finite number > 0");
+  EXPECT_EQ(message({2, NAN}, 120.0), "butterworth.cutoff_hz = nan: must be a finite number > 0");
   EXPECT_EQ(message({2, INFINITY}, 120.0),
-            "butterworth.cutoff_hz = inf: must be a finite frequency above 0 Hz");
+            "butterworth.cutoff_hz = inf: must be a finite number > 0");
   EXPECT_EQ(message({2, 70.0}, 120.0),
             "butterworth.cutoff_hz = 70: must be below the Nyquist frequency, 60 Hz at 120 "
             "frames per second");

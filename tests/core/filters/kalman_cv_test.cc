@@ -438,19 +438,19 @@ TEST(KalmanCvTest, InvalidParametersNameTheField) {
   ConstantVelocityParams p;
   p.measurement_noise = 0;
   EXPECT_EQ(ConstantVelocityKalman::Create(p, 120).status().message(),
-            "constant_velocity.measurement_noise = 0: must be a finite number in [1e-50, 1e+50]");
+            "constant_velocity.measurement_noise = 0: must be >= 1e-50 and <= 1e50");
   p = {};
   p.measurement_noise = NAN;
   EXPECT_EQ(ValidateConstantVelocityParams(p).message(),
-            "constant_velocity.measurement_noise = nan: must be a finite number in [1e-50, 1e+50]");
+            "constant_velocity.measurement_noise = nan: must be >= 1e-50 and <= 1e50");
   p = {};
   p.process_noise = -1;
   EXPECT_EQ(ConstantVelocityKalman::Create(p, 120).status().message(),
-            "constant_velocity.process_noise = -1: must be a finite number in [1e-100, 1e+100]");
+            "constant_velocity.process_noise = -1: must be >= 1e-100 and <= 1e100");
   p = {};
   p.process_noise = INFINITY;
   EXPECT_EQ(ValidateConstantVelocityParams(p).message(),
-            "constant_velocity.process_noise = inf: must be a finite number in [1e-100, 1e+100]");
+            "constant_velocity.process_noise = inf: must be >= 1e-100 and <= 1e100");
   EXPECT_EQ(ConstantVelocityKalman::Create({}, 0).status().message(),
             "constant_velocity.frame_rate = 0: must be a finite number in [0.001, 1e+07]");
   FrameMatrix clip(2, 1);
@@ -458,7 +458,7 @@ TEST(KalmanCvTest, InvalidParametersNameTheField) {
   EXPECT_FALSE(FitConstantVelocity(ClipView::Of(clip, 120.0), {}).ok());  // No valid sample.
   clip << 1.0, 2.0;
   EXPECT_EQ(FitConstantVelocity(ClipView::Of(clip, 120.0), p).status().message(),
-            "constant_velocity.process_noise = inf: must be a finite number in [1e-100, 1e+100]");
+            "constant_velocity.process_noise = inf: must be >= 1e-100 and <= 1e100");
   EXPECT_EQ(FitConstantVelocity(ClipView::Of(clip, 0.0), {}).status().message(),
             "constant_velocity.frame_rate = 0: must be a finite number in [0.001, 1e+07]");
 }

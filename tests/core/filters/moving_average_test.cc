@@ -183,9 +183,9 @@ TEST(MovingAverageTest, InvalidParametersNameTheField) {
   FrameMatrix in = Column({1, 2, 3});
   const ClipView clip = ClipView::Of(in, 120.0);
   EXPECT_EQ(FilterMovingAverage(clip, {0, kTrailing, kTextbook}).status().message(),
-            "moving_average.window = 0: must be at least 1 sample");
+            "moving_average.window = 0: must be >= 1");
   EXPECT_EQ(FilterMovingAverage(clip, {-3, kCentered, kTextbook}).status().message(),
-            "moving_average.window = -3: must be at least 1 sample");
+            "moving_average.window = -3: must be >= 1");
   EXPECT_EQ(FilterMovingAverage(clip, {2, kCentered, kTextbook}).status().message(),
             "moving_average.window = 2: a centered window must be odd (2h + 1 samples)");
   EXPECT_EQ(FilterMovingAverage(clip, {4, kTrailing, kPaper}).status().message(),

@@ -291,11 +291,12 @@ TEST(SavitzkyGolayTest, InvalidParametersNameTheFieldAndTheReason) {
   auto message = [](SavitzkyGolayParams params, int64_t frames) {
     return std::string(ValidateSavitzkyGolayParams(params, frames).message());
   };
-  const std::string odd =
-      ": must be odd and at least 1 (2h + 1 samples centered on the output sample)";
-  EXPECT_EQ(message({10, 3}, 100), "savitzky_golay.window = 10" + odd);
-  EXPECT_EQ(message({0, 0}, 100), "savitzky_golay.window = 0" + odd);
-  EXPECT_EQ(message({-3, 0}, 100), "savitzky_golay.window = -3" + odd);
+  // At least 1: the parameter table's range (savitzky_golay.cc); odd: the window's own check.
+  EXPECT_EQ(message({10, 3}, 100),
+            "savitzky_golay.window = 10: must be odd (2h + 1 samples centered on the output "
+            "sample)");
+  EXPECT_EQ(message({0, 0}, 100), "savitzky_golay.window = 0: must be >= 1");
+  EXPECT_EQ(message({-3, 0}, 100), "savitzky_golay.window = -3: must be >= 1");
   EXPECT_EQ(message({11, -1}, 100), "savitzky_golay.polyorder = -1: must be between 0 and 10");
   EXPECT_EQ(message({31, 11}, 100), "savitzky_golay.polyorder = 11: must be between 0 and 10");
   EXPECT_EQ(message({5, 5}, 100),

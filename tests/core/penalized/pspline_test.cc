@@ -379,13 +379,13 @@ TEST(PSplineTest, ValidationNamesTheFieldAndTheReason) {
   params.penalty_order = 2;
   params.lambda = -1.0;
   EXPECT_EQ(ValidatePSplineParams(params).message(),
-            "pspline.lambda = -1: must be a finite number > 0 and <= 1e+12");
+            "pspline.lambda = -1: must be > 0 and <= 1e12");
   params.lambda = std::numeric_limits<double>::quiet_NaN();
   EXPECT_EQ(ValidatePSplineParams(params).code(), absl::StatusCode::kInvalidArgument);
   params.lambda.reset();
   params.criterion = static_cast<LambdaCriterion>(-1);
   EXPECT_EQ(ValidatePSplineParams(params).message(),
-            "pspline.criterion = -1: must be gcv (0) or loo (1)");
+            "pspline.criterion = -1: not one of gcv, leave_one_out");
 
   FrameMatrix clip = FrameMatrix::Constant(10, 2, 1.0);
   absl::StatusOr<PSplineFit> out = FitPSpline(ClipView::Of(clip, kRate), Fixed(11, 2, 1.0));

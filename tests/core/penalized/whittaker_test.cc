@@ -306,11 +306,11 @@ TEST(WhittakerTest, ValidationNamesTheFieldAndTheReason) {
   }
   params.lambda = -1.0;
   EXPECT_EQ(ValidateWhittakerParams(params).message(),
-            "whittaker.lambda = -1: must be a finite number > 0 and <= 1e+12");
+            "whittaker.lambda = -1: must be > 0 and <= 1e12");
   params.lambda.reset();
   params.criterion = static_cast<LambdaCriterion>(3);
   EXPECT_EQ(ValidateWhittakerParams(params).message(),
-            "whittaker.criterion = 3: must be gcv (0) or loo (1)");
+            "whittaker.criterion = 3: not one of gcv, leave_one_out");
 
   // d + 1 valid samples are needed: with d or fewer the smoother interpolates at any lambda.
   FrameMatrix clip = FrameMatrix::Constant(10, 2, 1.0);

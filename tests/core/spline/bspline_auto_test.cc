@@ -309,7 +309,7 @@ TEST(BSplineAutoTest, ValidationMessagesNameTheFieldAndTheReason) {
   EXPECT_TRUE(ValidateAutoControlPointsParams({}).ok());
   AutoControlPointsParams p;
   p.min_pct_sm1 = -1;
-  EXPECT_EQ(message(p), "auto_control_points.min_pct_sm1 = -1: must be at least 0 and below 100");
+  EXPECT_EQ(message(p), "auto_control_points.min_pct_sm1 = -1: must be >= 0 and < 100");
   p = {};
   p.max_pct_sm1 = 10;
   EXPECT_EQ(message(p),
@@ -319,13 +319,10 @@ TEST(BSplineAutoTest, ValidationMessagesNameTheFieldAndTheReason) {
   EXPECT_FALSE(ValidateAutoControlPointsParams(p).ok());
   p = {};
   p.min_control_points = -2;
-  EXPECT_EQ(message(p),
-            "auto_control_points.min_control_points = -2: must be 0 (degree + 1) or positive");
+  EXPECT_EQ(message(p), "auto_control_points.min_control_points = -2: must be >= 0");
   p = {};
   p.max_control_points = -1;
-  EXPECT_EQ(message(p),
-            "auto_control_points.max_control_points = -1: must be 0 (half the valid samples) "
-            "or positive");
+  EXPECT_EQ(message(p), "auto_control_points.max_control_points = -1: must be >= 0");
   p = {};
   p.min_control_points = 50;
   p.max_control_points = 40;
@@ -333,7 +330,7 @@ TEST(BSplineAutoTest, ValidationMessagesNameTheFieldAndTheReason) {
             "auto_control_points.max_control_points = 40 is below min_control_points = 50");
   p = {};
   p.criterion = static_cast<ControlPointCriterion>(7);
-  EXPECT_EQ(message(p), "auto_control_points.criterion = 7: not a known criterion");
+  EXPECT_EQ(message(p), "auto_control_points.criterion = 7: not one of gcv, sm1_band");
 
   FrameMatrix clip = FrameMatrix::Constant(10, 2, 1.0);
   for (int64_t f = 0; f < 7; ++f) clip(f, 1) = NAN;

@@ -273,11 +273,11 @@ TEST(BSplineFitTest, InvalidParametersAndInputsNameTheField) {
             "bspline.control_points = 11 exceeds the clip's 10 frames: the fit needs at least one "
             "sample per control point (control_points = frames interpolates)");
   EXPECT_EQ(FitBSpline(view, {3, 5, 0.0}).status().message(),
-            "bspline.gap_penalty = 0: must be between 1e-12 and 1");
+            "bspline.gap_penalty = 0: must be >= 1e-12 and <= 1");
   EXPECT_EQ(FitBSpline(view, {3, 5, 1e-6, -1.0}).status().message(),
-            "bspline.gap_curvature_weight = -1: must be between 0 and 1e8");
+            "bspline.gap_curvature_weight = -1: must be >= 0 and <= 1e8");
   EXPECT_EQ(FitBSpline(view, {3, 5, 1e-6, NAN}).status().message(),
-            "bspline.gap_curvature_weight = nan: must be between 0 and 1e8");
+            "bspline.gap_curvature_weight = nan: must be >= 0 and <= 1e8");
   FrameMatrix gapped = clip;
   for (int f = 0; f < 6; ++f) gapped(f, 0) = NAN;
   EXPECT_EQ(FitBSpline(ClipView::Of(gapped, kRate), {3, 5}).status().message(),

@@ -275,11 +275,10 @@ TEST(BSplineRobustTest, ValidationMessagesNameTheFieldAndTheReason) {
   EXPECT_TRUE(ValidateRobustParams({}).ok());
   RobustParams p;
   p.loss = static_cast<RobustLoss>(5);
-  EXPECT_EQ(message(p), "robust.loss = 5: not a known loss");
+  EXPECT_EQ(message(p), "robust.loss = 5: not one of huber, tukey");
   p = {};
   p.tuning = -1;
-  EXPECT_EQ(message(p),
-            "robust.tuning = -1: must be 0 (the 95 %-efficiency constant) or finite and positive");
+  EXPECT_EQ(message(p), "robust.tuning = -1: must be a finite number >= 0");
   p.tuning = INFINITY;
   EXPECT_FALSE(ValidateRobustParams(p).ok());
   p = {};

@@ -1,6 +1,9 @@
 #include "server/service.h"
 
 #include <chrono>
+#include <functional>
+#include <optional>
+#include <string>
 
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
@@ -54,82 +57,111 @@ class SmoothdService::StreamSlot {
   grpc::Status status_;
 };
 
+// What every streaming call does around its work, written once: the bearer token checked, one
+// of max_concurrent_streams held (or the call refused, busy or draining), the idle watchdog on
+// it, and its line in the RPC log with the session's sizes when it ends.
+class SmoothdService::Call {
+ public:
+  template <typename Session>
+  Call(SmoothdService& service, grpc::ServerContext* context, absl::string_view method,
+       const Session& session)
+      : service_(service),
+        context_(context),
+        method_(method),
+        sizes_([&session] {
+          return Sizes{session.frames(), session.channels(), session.filters()};
+        }),
+        start_(absl::Now()) {
+    refusal_ = Authorize(*context, service.tokens_);
+    if (!refusal_.ok()) return;
+    slot_.emplace(service);
+    if (!slot_->held()) {
+      refusal_ = slot_->status();
+      return;
+    }
+    watch_.emplace(service.watchdog_, context);
+  }
+
+  // Not OK when the call may not run: UNAUTHENTICATED, RESOURCE_EXHAUSTED, UNAVAILABLE.
+  const grpc::Status& refusal() const { return refusal_; }
+  Watchdog::Watch& watch() { return *watch_; }
+
+  // Ends the call with `status` (or, when the watchdog ended it, the idle timeout's), logged.
+  grpc::Status End(grpc::Status status) {
+    if (watch_.has_value() && watch_->timed_out()) status = service_.IdleStatus();
+    if (service_.log_rpcs_) {
+      const Sizes sizes = sizes_();
+      LogRpc({method_, context_->peer(), sizes.frames, sizes.channels, sizes.filters,
+              absl::Now() - start_, status});
+    }
+    return status;
+  }
+
+ private:
+  struct Sizes {
+    int64_t frames, channels;
+    std::string filters;
+  };
+  SmoothdService& service_;
+  grpc::ServerContext* context_;
+  absl::string_view method_;
+  std::function<Sizes()> sizes_;
+  absl::Time start_;
+  grpc::Status refusal_;
+  std::optional<StreamSlot> slot_;
+  std::optional<Watchdog::Watch> watch_;
+};
+
 grpc::Status SmoothdService::SmoothClip(
     grpc::ServerContext* context,
     grpc::ServerReaderWriter<v1::SmoothClipResponse, v1::SmoothClipRequest>* stream) {
-  const absl::Time start = absl::Now();
   ClipSession session(limits_);
-  auto finish = [&](grpc::Status status) {
-    if (log_rpcs_) {
-      LogRpc({"SmoothClip", context->peer(), session.frames(), session.channels(),
-              session.filters(), absl::Now() - start, status});
-    }
-    return status;
-  };
-  if (grpc::Status auth = Authorize(*context, tokens_); !auth.ok()) return finish(auth);
-  StreamSlot slot(*this);
-  if (!slot.held()) return finish(slot.status());
-
-  Watchdog::Watch watch(watchdog_, context);
+  Call call(*this, context, "SmoothClip", session);
+  if (!call.refusal().ok()) return call.End(call.refusal());
   // Header, then chunks, until the client half-closes.
   v1::SmoothClipRequest request;
   while (stream->Read(&request)) {
-    watch.Progress();
-    if (absl::Status s = session.OnRequest(request); !s.ok()) return finish(ToGrpcStatus(s));
+    call.watch().Progress();
+    if (absl::Status s = session.OnRequest(request); !s.ok()) return call.End(ToGrpcStatus(s));
   }
-  if (watch.timed_out()) return finish(IdleStatus());
-  if (Ended(*context)) return finish(grpc::Status::CANCELLED);
+  if (call.watch().timed_out() || Ended(*context)) return call.End(grpc::Status::CANCELLED);
   // Then the smoothed frames and the summary.
   absl::Status s = session.Finish(
       [&](const v1::SmoothClipResponse& response) {
         const bool written = !context->IsCancelled() && stream->Write(response);
-        watch.Progress();
+        call.watch().Progress();
         return written;
       },
       [&] { return context->IsCancelled(); });
-  if (watch.timed_out()) return finish(IdleStatus());
-  return finish(ToGrpcStatus(s));
+  return call.End(ToGrpcStatus(s));
 }
 
 grpc::Status SmoothdService::StreamFilter(
     grpc::ServerContext* context,
     grpc::ServerReaderWriter<v1::StreamFilterResponse, v1::StreamFilterRequest>* stream) {
-  const absl::Time start = absl::Now();
   StreamSession session(limits_);
-  auto finish = [&](grpc::Status status) {
-    if (log_rpcs_) {
-      LogRpc({"StreamFilter", context->peer(), session.frames(), session.channels(),
-              session.filters(), absl::Now() - start, status});
-    }
-    return status;
-  };
-  if (grpc::Status auth = Authorize(*context, tokens_); !auth.ok()) return finish(auth);
-  StreamSlot slot(*this);
-  if (!slot.held()) return finish(slot.status());
-
-  Watchdog::Watch watch(watchdog_, context);
+  Call call(*this, context, "StreamFilter", session);
+  if (!call.refusal().ok()) return call.End(call.refusal());
   v1::StreamFilterRequest request;
   v1::StreamFilterResponse response;
   while (stream->Read(&request)) {
-    watch.Progress();
+    call.watch().Progress();
     bool answered = false;
     if (absl::Status s = session.OnRequest(request, response, answered); !s.ok()) {
-      return finish(ToGrpcStatus(s));
+      return call.End(ToGrpcStatus(s));
     }
     if (answered && !stream->Write(response)) {
-      if (watch.timed_out()) return finish(IdleStatus());
-      return finish(grpc::Status(grpc::StatusCode::CANCELLED, "client went away"));
+      return call.End(grpc::Status(grpc::StatusCode::CANCELLED, "client went away"));
     }
-    watch.Progress();
+    call.watch().Progress();
   }
-  if (watch.timed_out()) return finish(IdleStatus());
-  if (Ended(*context)) return finish(grpc::Status::CANCELLED);
+  if (call.watch().timed_out() || Ended(*context)) return call.End(grpc::Status::CANCELLED);
   absl::StatusOr<v1::StreamSummary> summary = session.Finish();
-  if (!summary.ok()) return finish(ToGrpcStatus(summary.status()));
+  if (!summary.ok()) return call.End(ToGrpcStatus(summary.status()));
   v1::StreamFilterResponse last;
   *last.mutable_summary() = *std::move(summary);
   stream->Write(last);
-  return finish(grpc::Status::OK);
+  return call.End(grpc::Status::OK);
 }
 
 grpc::Status SmoothdService::IdleStatus() const {

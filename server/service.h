@@ -42,6 +42,7 @@ class SmoothdService final : public v1::Smoothd::Service {
 
  private:
   class StreamSlot;                 // Holds one of max_concurrent_streams while a call runs.
+  class Call;                       // What every streaming call does around its work.
   grpc::Status IdleStatus() const;  // What the log says of a call the watchdog ended.
 
   const ServerLimits limits_;

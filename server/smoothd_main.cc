@@ -7,13 +7,16 @@
 #include <string>
 
 #include "absl/flags/flag.h"
+#include "absl/flags/internal/program_name.h"
 #include "absl/flags/internal/usage.h"
 #include "absl/flags/parse.h"
 #include "absl/flags/usage.h"
+#include "absl/flags/usage_config.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/time.h"
 #include "server/rpc_log.h"
 #include "server/server.h"
+#include "smoothd_version.h"
 
 ABSL_FLAG(std::string, listen, "127.0.0.1:50051",
           "host:port to listen on. The default is loopback only; use 0.0.0.0:50051 (or [::]:50051) "
@@ -49,12 +52,22 @@ int main(int argc, char** argv) {
   absl::SetProgramUsageMessage(
       "smooths motion-capture signals over gRPC (smoothd.v1.Smoothd, health, "
       "reflection).\nUsage: smoothd [--listen=127.0.0.1:50051] [flags]");
-  // abseil exits 1 after --help; asking for help is not a failure.
+  // The help's first line names the program: abseil learns its name only in ParseCommandLine,
+  // which exits 1 after --help (asking for help is not a failure) and would say "UNKNOWN".
+  absl::flags_internal::SetProgramInvocationName("smoothd");
+  absl::FlagsUsageConfig config;
+  config.normalize_filename = [](absl::string_view) -> std::string { return "smoothd"; };
+  absl::SetFlagsUsageConfig(config);
   for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--help") == 0 || std::strcmp(argv[i], "-help") == 0) {
-      absl::flags_internal::FlagsHelp(std::cout, "smoothd_main.cc",
+    if (std::strcmp(argv[i], "--help") == 0 || std::strcmp(argv[i], "-help") == 0 ||
+        std::strcmp(argv[i], "-h") == 0) {
+      absl::flags_internal::FlagsHelp(std::cout, "smoothd",
                                       absl::flags_internal::HelpFormat::kHumanReadable,
                                       absl::ProgramUsageMessage());
+      return 0;
+    }
+    if (std::strcmp(argv[i], "--version") == 0 || std::strcmp(argv[i], "-version") == 0) {
+      std::printf("smoothd %s\n", SMOOTHD_VERSION);
       return 0;
     }
   }

@@ -14,7 +14,6 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "client/clip_request.h"
-#include "client/command_line.h"
 #include "client/commands.h"
 #include "client/connection.h"
 #include "client/exit_codes.h"
@@ -69,67 +68,26 @@ std::string SummaryJson(const std::vector<FileResult>& results, const std::strin
   return json;
 }
 
-}  // namespace
-
-int RunBatch(const Words& words) {
-  std::vector<FlagSpec> specs = ConnectionFlags();
-  for (FlagSpec& f : FilterFlags(FilterCall::kClip)) specs.push_back(std::move(f));
-  specs.push_back(
-      {"frame-rate", "HZ", "CSV inputs without a time column: their frame rate.", "120"});
-  specs.push_back({"concurrency", "N", "Clips in flight at once.", "8"});
-  specs.push_back(
-      {"retries", "N", "Attempts per clip after gRPC's own retries, on UNAVAILABLE.", "3"});
-  specs.push_back(
-      {"summary", "FILE", "Where to write the JSON summary.", "OUT_DIR/batch-summary.json", false});
-  specs.push_back({"json", "", "Print the JSON summary instead of the table.", ""});
-  ParsedCommand cmd;
-  int code = 0;
-  if (!ParseCommand(
-          words, specs,
-          "Usage: smoothctl batch IN_DIR OUT_DIR [filter flags] [--server TARGET] "
-          "[--concurrency N]\n\n"
-          "Smooths every clip under IN_DIR (BVH, AMC with its ASF, CSV; recursively) into\n"
-          "OUT_DIR (same relative paths and formats), --concurrency at a time, spread over\n"
-          "every backend --server resolves to (round_robin): dns:///smoothd:50051, or a list\n"
-          "127.0.0.1:50051,127.0.0.1:50052. A clip whose call fails with UNAVAILABLE (a\n"
-          "replica going away) is retried, elsewhere. Writes a summary (per file: status,\n"
-          "backend, attempts, metrics) to OUT_DIR/batch-summary.json; every failure is\n"
-          "listed and the exit code is non-zero (3, or 4 when only input files were bad).\n\n" +
-              FilterParametersHelp(FilterCall::kClip),
-          2, 2, cmd, code)) {
-    return code;
-  }
+int Batch(const Command& cmd) {
   const Args& args = cmd.args;
-  const fs::path in_dir = args.positionals()[0], out_dir = args.positionals()[1];
-  absl::StatusOr<FilterChoice> filter = FilterFromFlags(args);
+  const fs::path in_dir = cmd.positional(0), out_dir = cmd.positional(1);
   absl::StatusOr<long long> concurrency = args.GetInt("concurrency");
   absl::StatusOr<long long> retries = args.GetInt("retries");
-  if (!filter.ok() || !concurrency.ok() || *concurrency < 1 || !retries.ok() || *retries < 0) {
-    std::fprintf(stderr, "smoothctl batch: %s\n",
-                 !filter.ok() ? std::string(filter.status().message()).c_str()
-                              : "--concurrency must be >= 1 and --retries >= 0");
-    return kExitUsage;
+  if (!concurrency.ok() || *concurrency < 1 || !retries.ok() || *retries < 0) {
+    return cmd.Fail(kExitUsage, "--concurrency must be >= 1 and --retries >= 0");
   }
   std::error_code ec;
   if (!fs::is_directory(in_dir, ec)) {
-    std::fprintf(stderr, "smoothctl batch: %s: not a directory\n", in_dir.string().c_str());
-    return kExitBadInput;
+    return cmd.Fail(kExitBadInput, absl::StrCat(in_dir.string(), ": not a directory"));
   }
   const std::vector<std::string> clips = FindClips(in_dir);
   if (clips.empty()) {
-    std::fprintf(stderr, "smoothctl batch: %s: no clips (.bvh, .amc, .csv) found\n",
-                 in_dir.string().c_str());
-    return kExitBadInput;
+    return cmd.Fail(kExitBadInput,
+                    absl::StrCat(in_dir.string(), ": no clips (.bvh, .amc, .csv) found"));
   }
   fs::create_directories(out_dir, ec);
 
-  absl::StatusOr<Connection> connection = ConnectFromFlags(args);
-  if (!connection.ok()) {
-    std::fprintf(stderr, "smoothctl batch: %s\n",
-                 std::string(connection.status().message()).c_str());
-    return kExitUsage;
-  }
-  const std::string server = connection->address;
+  const std::string server = cmd.connection.address;
   std::vector<FileResult> results(clips.size());
   std::atomic<size_t> next{0};
   std::atomic<int64_t> done{0};
@@ -150,13 +108,13 @@ int RunBatch(const Words& words) {
       } else {
         r.frames = clip->frames;
         r.channels = static_cast<int64_t>(clip->channels.size());
-        const v1::ClipHeader header = MakeClipHeader(*clip, *filter);
+        const v1::ClipHeader header = MakeClipHeader(*clip, cmd.filter);
         absl::StatusOr<ClipResult> result = absl::UnknownError("not attempted");
         for (int attempt = 0; attempt <= *retries; ++attempt) {
           if (attempt > 0)
             std::this_thread::sleep_for(std::chrono::milliseconds(200 << (attempt - 1)));
           ++r.attempts;
-          result = SmoothClip(*connection, header, clip->samples, cmd.timeout);
+          result = SmoothClip(cmd.connection, header, clip->samples, cmd.timeout);
           if (result.ok() || result.status().code() != absl::StatusCode::kUnavailable) break;
         }
         if (!result.ok()) {
@@ -218,6 +176,34 @@ int RunBatch(const Words& words) {
   }
   if (failed == 0) return kExitOk;
   return failed == bad_inputs ? kExitBadInput : kExitServer;
+}
+
+}  // namespace
+
+Subcommand BatchSubcommand() {
+  Subcommand s;
+  s.name = "batch";
+  s.summary = "Smooth a library of clips over every replica, in parallel.";
+  s.usage =
+      "Usage: smoothctl batch IN_DIR OUT_DIR [filter flags] [--server TARGET] [--concurrency N]\n\n"
+      "Smooths every clip under IN_DIR (BVH, AMC with its ASF, CSV; recursively) into\n"
+      "OUT_DIR (same relative paths and formats), --concurrency at a time, spread over\n"
+      "every backend --server resolves to (round_robin): dns:///smoothd:50051, or a list\n"
+      "127.0.0.1:50051,127.0.0.1:50052. A clip whose call fails with UNAVAILABLE (a\n"
+      "replica going away) is retried, elsewhere. Writes a summary (per file: status,\n"
+      "backend, attempts, metrics) to OUT_DIR/batch-summary.json; every failure is\n"
+      "listed and the exit code is non-zero (3, or 4 when only input files were bad).\n";
+  s.min_positionals = s.max_positionals = 2;
+  s.filters = FilterCall::kClip;
+  s.flags = {
+      {"frame-rate", "HZ", "CSV inputs without a time column: their frame rate.", "120"},
+      {"concurrency", "N", "Clips in flight at once.", "8"},
+      {"retries", "N", "Attempts per clip after gRPC's own retries, on UNAVAILABLE.", "3"},
+      {"summary", "FILE", "Where to write the JSON summary.", "OUT_DIR/batch-summary.json", false},
+      {"json", "", "Print the JSON summary instead of the table.", ""},
+  };
+  s.run = Batch;
+  return s;
 }
 
 }  // namespace smoothd::client

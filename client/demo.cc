@@ -8,7 +8,6 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/time.h"
-#include "client/command_line.h"
 #include "client/commands.h"
 #include "client/connection.h"
 #include "client/exit_codes.h"
@@ -71,23 +70,7 @@ std::vector<Row> Rows() {
 
 std::string F(double v) { return absl::StrFormat("%.2f", v); }
 
-}  // namespace
-
-int RunDemo(const Words& words) {
-  ParsedCommand cmd;
-  int code = 0;
-  if (!ParseCommand(
-          words, ConnectionFlags(),
-          "Usage: smoothctl demo [flags]\n\n"
-          "The paper's noisy-sine case (Section 3.1: 1000 samples of a 1 Hz sine over two\n"
-          "periods, uniform noise in [-0.1, 0.1], fixed seed) smoothed by the server with\n"
-          "every method of Tables 1-3, printed as those tables.\n",
-          0, 0, cmd, code)) {
-    return code;
-  }
-  const Args* args = &cmd.args;
-  const absl::Duration timeout = cmd.timeout;
-
+int Demo(const Command& cmd) {
   std::mt19937_64 rng(kSeed);
   std::vector<double> truth(kSamples), noisy(kSamples);
   for (int i = 0; i < kSamples; ++i) {
@@ -115,19 +98,9 @@ int RunDemo(const Words& words) {
   for (size_t f = 0; f < kSamples; ++f) {
     for (size_t c = 0; c < width; ++c) samples[f * width + c] = noisy[f];
   }
-  absl::StatusOr<Connection> connection = ConnectFromFlags(*args);
-  if (!connection.ok()) {
-    std::fprintf(stderr, "smoothctl demo: %s\n",
-                 std::string(connection.status().message()).c_str());
-    return kExitUsage;
-  }
-  const std::string address = connection->address;
-  absl::StatusOr<ClipResult> result = SmoothClip(*connection, header, samples, timeout);
-  if (!result.ok()) {
-    std::fprintf(stderr, "smoothctl demo: %s (server %s)\n",
-                 std::string(result.status().message()).c_str(), address.c_str());
-    return kExitServer;
-  }
+  const std::string& address = cmd.connection.address;
+  absl::StatusOr<ClipResult> result = SmoothClip(cmd.connection, header, samples, cmd.timeout);
+  if (!result.ok()) return cmd.ServerError(result.status());
 
   std::printf(
       "The paper's noisy sine (1 Hz, 1000 samples at %.0f Hz, noise U[-0.1, 0.1], seed %llu),"
@@ -156,6 +129,21 @@ int RunDemo(const Words& words) {
     std::printf("\n%s\n%s", titles[t], table.Render().c_str());
   }
   return kExitOk;
+}
+
+}  // namespace
+
+Subcommand DemoSubcommand() {
+  Subcommand s;
+  s.name = "demo";
+  s.summary = "The paper's noisy-sine case through the server (Tables 1-3).";
+  s.usage =
+      "Usage: smoothctl demo [flags]\n\n"
+      "The paper's noisy-sine case (Section 3.1: 1000 samples of a 1 Hz sine over two\n"
+      "periods, uniform noise in [-0.1, 0.1], fixed seed) smoothed by the server with\n"
+      "every method of Tables 1-3, printed as those tables.\n";
+  s.run = Demo;
+  return s;
 }
 
 }  // namespace smoothd::client

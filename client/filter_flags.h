@@ -1,6 +1,14 @@
-// The filter flags shared by smooth, stream and batch: --filter and its parameters, and
-// --channels / --per-channel / --raw-rotations, turned into the request's FilterSpec and
-// ChannelOverrides.
+// The filter flags shared by smooth, stream and batch: --filter and every filter's parameter
+// flags, and --channels / --per-channel / --raw-rotations / --review-threshold, turned into the
+// request's FilterSpec and ChannelOverrides.
+//
+// The parameter flags are one table, ParamFlags(), derived from the filter catalog smoothctl is
+// built with (filter_catalog.h: the server's own parameter tables): one flag a parameter, named
+// after its field ("robust.tuning" is --robust-tuning) unless smoothctl spells it otherwise
+// (filter_flags.cc: a few short names, and the B-spline's flags that stand for several
+// fields), read by every filter that has that parameter. The flags, the builders that set the
+// fields, the --help text and the per-filter usage lists all come from it: a filter added to
+// the server has its flags here with no edit.
 //
 // A parameter flag that is absent leaves its field unset, so the server's default applies (the
 // one GetCapabilities lists); only what the user typed is sent. A parameter flag that the chosen
@@ -9,6 +17,7 @@
 #ifndef SMOOTHD_CLIENT_FILTER_FLAGS_H_
 #define SMOOTHD_CLIENT_FILTER_FLAGS_H_
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -23,7 +32,26 @@ namespace smoothd::client {
 // stream, with its own message.
 enum class FilterCall { kClip, kStream };
 
-// --filter, every filter's parameter flags, --raw-rotations, --channels, --per-channel,
+// One parameter flag of the table.
+struct ParamFlag {
+  std::string name;        // Without the dashes: "window".
+  std::string value_name;  // "N", "X", "centered|trailing"; empty for a switch.
+  // The filters that read it, in the catalog's order, and what each sets: the parameter (a
+  // field path in its message), or, for a flag that stands for several fields, none (the
+  // filter's own builder in filter_flags.cc).
+  struct Reader {
+    std::string filter;
+    const v1::ParameterInfo* param = nullptr;
+  };
+  std::vector<Reader> readers;
+  std::string help;          // Each reader's doc.
+  std::string default_text;  // The server's defaults, as the catalog states them.
+};
+
+// Every parameter flag, in the order the catalog first names them.
+const std::vector<ParamFlag>& ParamFlags();
+
+// --filter, every parameter flag, --raw-rotations, --channels, --per-channel,
 // --review-threshold.
 std::vector<FlagSpec> FilterFlags(FilterCall call);
 
@@ -47,6 +75,14 @@ struct FilterChoice {
 // continues the previous value (the band's "12" above), and a switch may stand alone
 // ("cv:forward-only").
 absl::StatusOr<FilterChoice> FilterFromFlags(const Args& args);
+
+// A filter's parameters by flag name, as typed: from the flags or from a --per-channel spec.
+using FilterParams = std::map<std::string, std::string>;
+
+// The spec of filter `name` (or one of its spellings) from `params`. An unknown filter, or a
+// parameter it does not read, is refused ("cutoff: not a parameter of bspline (butterworth
+// reads it)"); an absent parameter leaves its field unset, for the server's default.
+absl::StatusOr<v1::FilterSpec> BuildFilterSpec(const std::string& name, const FilterParams& params);
 
 }  // namespace smoothd::client
 

@@ -6,35 +6,31 @@
 
 #include "client/commands.h"
 #include "client/exit_codes.h"
+#include "smoothd_version.h"
 
 namespace {
 
-struct Subcommand {
-  const char* name;
-  int (*run)(const smoothd::client::Words&);
-  const char* summary;
-};
+using smoothd::client::Subcommand;
 
-const Subcommand kSubcommands[] = {
-    {"smooth", smoothd::client::RunSmooth,
-     "Smooth a mocap file (BVH, ASF/AMC, CSV) with SmoothClip."},
-    {"stream", smoothd::client::RunStream, "Replay a mocap file through StreamFilter; latency."},
-    {"study", smoothd::client::RunStudy,
-     "The paper's study on a clip's channel (Tables 4-7), and beyond."},
-    {"batch", smoothd::client::RunBatch,
-     "Smooth a library of clips over every replica, in parallel."},
-    {"demo", smoothd::client::RunDemo,
-     "The paper's noisy-sine case through the server (Tables 1-3)."},
-    {"health", smoothd::client::RunHealth, "Is the server serving? (grpc.health.v1)"},
-    {"capabilities", smoothd::client::RunCapabilities, "Filters, parameters, limits, version."},
-};
+const std::vector<Subcommand>& Subcommands() {
+  static const auto* subcommands = new std::vector<Subcommand>{
+      smoothd::client::SmoothSubcommand(),       smoothd::client::StreamSubcommand(),
+      smoothd::client::StudySubcommand(),        smoothd::client::BatchSubcommand(),
+      smoothd::client::DemoSubcommand(),         smoothd::client::HealthSubcommand(),
+      smoothd::client::CapabilitiesSubcommand(),
+  };
+  return *subcommands;
+}
 
 void Usage(FILE* out) {
   std::fprintf(out,
-               "smoothctl: the command-line client of smoothd, the motion-capture smoothing "
+               "smoothctl %s: the command-line client of smoothd, the motion-capture smoothing "
                "service.\n\nUsage: smoothctl SUBCOMMAND [args] [flags]   "
-               "(smoothctl SUBCOMMAND --help for its own)\n\nSubcommands:\n");
-  for (const Subcommand& s : kSubcommands) std::fprintf(out, "  %-14s %s\n", s.name, s.summary);
+               "(smoothctl SUBCOMMAND --help for its own)\n\nSubcommands:\n",
+               SMOOTHD_VERSION);
+  for (const Subcommand& s : Subcommands()) {
+    std::fprintf(out, "  %-14s %s\n", s.name.c_str(), s.summary.c_str());
+  }
   std::fprintf(out,
                "\nCommon flags: --server HOST:PORT (default 127.0.0.1:50051, or $SMOOTHD_SERVER), "
                "--timeout DURATION.\n\nExit codes: 0 ok; 1 a channel needs review (with "
@@ -44,16 +40,26 @@ void Usage(FILE* out) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "help") == 0 ||
-      std::strcmp(argv[1], "-h") == 0) {
-    Usage(argc < 2 ? stderr : stdout);
-    return argc < 2 ? smoothd::client::kExitUsage : smoothd::client::kExitOk;
+  using smoothd::client::kExitOk;
+  using smoothd::client::kExitUsage;
+  if (argc < 2) {
+    Usage(stderr);
+    return kExitUsage;
   }
-  const smoothd::client::Words words(argv + 2, argv + argc);
-  for (const Subcommand& s : kSubcommands) {
-    if (std::strcmp(argv[1], s.name) == 0) return s.run(words);
+  const std::string first = argv[1];
+  if (first == "--help" || first == "-h" || first == "help") {
+    Usage(stdout);
+    return kExitOk;
   }
-  std::fprintf(stderr, "smoothctl: unknown subcommand \"%s\"\n\n", argv[1]);
+  if (first == "--version" || first == "-V" || first == "version") {
+    std::printf("smoothctl %s\n", SMOOTHD_VERSION);
+    return kExitOk;
+  }
+  const std::vector<std::string> words(argv + 2, argv + argc);
+  for (const Subcommand& s : Subcommands()) {
+    if (first == s.name) return smoothd::client::RunSubcommand(s, words);
+  }
+  std::fprintf(stderr, "smoothctl: unknown subcommand \"%s\"\n\n", first.c_str());
   Usage(stderr);
-  return smoothd::client::kExitUsage;
+  return kExitUsage;
 }

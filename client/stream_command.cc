@@ -11,7 +11,6 @@
 
 #include "absl/strings/str_format.h"
 #include "client/clip_request.h"
-#include "client/command_line.h"
 #include "client/commands.h"
 #include "client/connection.h"
 #include "client/exit_codes.h"
@@ -32,70 +31,27 @@ double Percentile(std::vector<double> sorted, double q) {
   return sorted[i];
 }
 
-}  // namespace
-
-int RunStream(const Words& words) {
-  std::vector<FlagSpec> specs = ConnectionFlags();
-  for (FlagSpec& f : FilterFlags(FilterCall::kStream)) specs.push_back(std::move(f));
-  for (FlagSpec& f : ClipInputFlags()) specs.push_back(std::move(f));
-  specs.push_back({"realtime", "", "Pace the frames at the clip's frame rate.", ""});
-  specs.push_back({"frames-per-request", "N", "Frames in each request.", "1"});
-  specs.push_back(
-      {"format", "bvh|amc|csv", "Format of OUT.", "OUT's extension, else IN's format", false});
-  specs.push_back({"json", "", "Print the summary and latencies as JSON.", ""});
-  specs.push_back({"strict", "", "Exit 1 when a channel needs review.", ""});
-  ParsedCommand cmd;
-  int code = 0;
-  if (!ParseCommand(
-          words, specs,
-          "Usage: smoothctl stream IN OUT [flags]\n\n"
-          "Replays the mocap file IN as a live stream through smoothd's StreamFilter (a\n"
-          "causal filter: kalman, one_euro, constant_velocity, moving_average with a\n"
-          "trailing window, or none), writes the filtered frames to OUT, and reports each\n"
-          "request's round-trip latency (p50, p95, p99, max). --realtime paces the frames\n"
-          "at the clip's frame rate.\n\n"
-          "Examples: smoothctl stream 11_01.amc live.amc --filter kalman --measurement-error "
-          "0.005\n"
-          "          smoothctl stream 11_01.amc live.amc --filter 1euro --min-cutoff 1 --beta "
-          "2\n\n" +
-              FilterParametersHelp(FilterCall::kStream),
-          2, 2, cmd, code)) {
-    return code;
-  }
+int Stream(const Command& cmd) {
   const Args& args = cmd.args;
-  const std::string in = args.positionals()[0], out = args.positionals()[1];
-  absl::StatusOr<FilterChoice> filter = FilterFromFlags(args);
+  const std::string in = cmd.positional(0), out = cmd.positional(1);
   absl::StatusOr<long long> per_request = args.GetInt("frames-per-request");
-  if (!filter.ok() || !per_request.ok() || *per_request < 1) {
-    std::fprintf(stderr, "smoothctl stream: %s\n",
-                 !filter.ok() ? std::string(filter.status().message()).c_str()
-                              : "--frames-per-request: must be a whole number >= 1");
-    return kExitUsage;
+  if (!per_request.ok() || *per_request < 1) {
+    return cmd.Fail(kExitUsage, "--frames-per-request: must be a whole number >= 1");
   }
   std::optional<ClipFormat> format =
       args.Has("format") ? FormatFromPath("x." + args.Get("format")) : FormatFromPath(out);
   absl::StatusOr<MocapClip> clip = ReadClipFromFlags(in, args);
-  if (!clip.ok()) {
-    std::fprintf(stderr, "smoothctl stream: %s\n", std::string(clip.status().message()).c_str());
-    return kExitBadInput;
-  }
+  if (!clip.ok()) return cmd.Fail(kExitBadInput, clip.status().message());
   const size_t width = clip->channels.size();
   const int64_t frames = clip->frames;
   const int64_t step = *per_request;
   const int64_t requests = (frames + step - 1) / step;
 
-  absl::StatusOr<Connection> connection = ConnectFromFlags(args);
-  if (!connection.ok()) {
-    std::fprintf(stderr, "smoothctl stream: %s\n",
-                 std::string(connection.status().message()).c_str());
-    return kExitUsage;
-  }
-  const std::string address = connection->address;
-  auto stub = v1::Smoothd::NewStub(connection->channel);
-  auto context = connection->Context(cmd.timeout);
+  auto stub = v1::Smoothd::NewStub(cmd.connection.channel);
+  auto context = cmd.connection.Context(cmd.timeout);
   auto stream = stub->StreamFilter(context.get());
   v1::StreamFilterRequest config;
-  *config.mutable_config() = MakeStreamConfig(*clip, *filter);
+  *config.mutable_config() = MakeStreamConfig(*clip, cmd.filter);
   stream->Write(config);
 
   // The writer sends while this thread reads: latency is measured per sequence number.
@@ -151,23 +107,19 @@ int RunStream(const Words& words) {
   writer.join();
   const grpc::Status status = stream->Finish();
   if (!status.ok()) {
-    std::fprintf(stderr, "smoothctl stream: StreamFilter: %s (server %s)\n",
-                 status.error_message().c_str(), address.c_str());
-    return kExitServer;
+    return cmd.ServerError(FromGrpc(status, "StreamFilter"));
   }
   if (problem.empty() && output.size() != clip->samples.size()) {
     problem = absl::StrFormat("%d samples came back for the %d sent", output.size(),
                               clip->samples.size());
   }
   if (!problem.empty()) {
-    std::fprintf(stderr, "smoothctl stream: %s\n", problem.c_str());
-    return kExitServer;
+    return cmd.Fail(kExitServer, problem);
   }
   MocapClip filtered = *clip;
   filtered.samples = std::move(output);
   if (absl::Status s = WriteClip(filtered, out, format); !s.ok()) {
-    std::fprintf(stderr, "smoothctl stream: %s\n", std::string(s.message()).c_str());
-    return kExitBadInput;
+    return cmd.Fail(kExitBadInput, s.message());
   }
   const double p50 = Percentile(latency_ms, 0.5), p95 = Percentile(latency_ms, 0.95),
                p99 = Percentile(latency_ms, 0.99), max = Percentile(latency_ms, 1.0);
@@ -188,6 +140,34 @@ int RunStream(const Words& words) {
   }
   if (args.Has("strict") && summary.channels_needing_review() > 0) return kExitNeedsReview;
   return kExitOk;
+}
+
+}  // namespace
+
+Subcommand StreamSubcommand() {
+  Subcommand s;
+  s.name = "stream";
+  s.summary = "Replay a mocap file through StreamFilter; latency.";
+  s.usage =
+      "Usage: smoothctl stream IN OUT [flags]\n\n"
+      "Replays the mocap file IN as a live stream through smoothd's StreamFilter (a\n"
+      "causal filter: kalman, one_euro, constant_velocity, moving_average with a\n"
+      "trailing window, or none), writes the filtered frames to OUT, and reports each\n"
+      "request's round-trip latency (p50, p95, p99, max). --realtime paces the frames\n"
+      "at the clip's frame rate.\n\n"
+      "Examples: smoothctl stream 11_01.amc live.amc --filter kalman --measurement-error 0.005\n"
+      "          smoothctl stream 11_01.amc live.amc --filter 1euro --min-cutoff 1 --beta 2\n";
+  s.min_positionals = s.max_positionals = 2;
+  s.filters = FilterCall::kStream;
+  s.flags = ClipInputFlags();
+  s.flags.push_back({"realtime", "", "Pace the frames at the clip's frame rate.", ""});
+  s.flags.push_back({"frames-per-request", "N", "Frames in each request.", "1"});
+  s.flags.push_back(
+      {"format", "bvh|amc|csv", "Format of OUT.", "OUT's extension, else IN's format", false});
+  s.flags.push_back({"json", "", "Print the summary and latencies as JSON.", ""});
+  s.flags.push_back({"strict", "", "Exit 1 when a channel needs review.", ""});
+  s.run = Stream;
+  return s;
 }
 
 }  // namespace smoothd::client

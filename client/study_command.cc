@@ -13,7 +13,6 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "client/clip_request.h"
-#include "client/command_line.h"
 #include "client/commands.h"
 #include "client/connection.h"
 #include "client/exit_codes.h"
@@ -237,44 +236,11 @@ absl::Status WriteReport(const std::filesystem::path& dir, const std::string& cl
   return absl::OkStatus();
 }
 
-}  // namespace
-
-int RunStudy(const Words& words) {
-  std::vector<FlagSpec> specs = ConnectionFlags();
-  for (FlagSpec& f : ClipInputFlags()) specs.push_back(std::move(f));
-  specs.push_back(
-      {"channel", "NAME", "The channel to study.", "root.RZ if present, else the first", false});
-  specs.push_back(
-      {"report", "DIR", "Also write DIR/index.html with the tables and SVG figures.", ""});
-  specs.push_back({"review-threshold", "PCT", "%SM1 above which a result is starred.",
-                   "server default", false});
-  ParsedCommand cmd;
-  int code = 0;
-  if (!ParseCommand(
-          words, specs,
-          "Usage: smoothctl study IN [--channel NAME] [--report DIR] [flags]\n\n"
-          "Runs the paper's study (Section 3.2) on one channel of any clip: moving average\n"
-          "(asym. 2, 3; sym. 3, 5), cubic B-spline (n, 200, 100, 50, 25 control points,\n"
-          "clipped to the clip) and Kalman (Emea 0.005, 0.01, 0.02), in the paper's\n"
-          "convention and the textbook one, and prints Tables 4-7 for it. On CMU 11_01\n"
-          "root.RZ the paper-convention moving-average columns equal the paper's.\n\n"
-          "Then, beyond the paper, the service's other methods on the same channel, each\n"
-          "with its automatic or default parameters: B-spline with m chosen by GCV and by\n"
-          "the paper's %SM1 band, P-spline and Whittaker (lambda by GCV), Butterworth\n"
-          "(6 Hz), Savitzky-Golay, 1-euro (offline), constant-velocity RTS, and a robust\n"
-          "(Huber) B-spline: the parameter used, %SM1, %SM2, RMS deviation, review flag.\n"
-          "Everything is computed by the server (SmoothClip).\n\n"
-          "Example: smoothctl study 11_01.amc --channel root.RZ --report study/\n",
-          1, 1, cmd, code)) {
-    return code;
-  }
+int Study(const Command& cmd) {
   const Args& args = cmd.args;
-  const std::string in = args.positionals()[0];
+  const std::string in = cmd.positional(0);
   absl::StatusOr<MocapClip> clip = ReadClipFromFlags(in, args);
-  if (!clip.ok()) {
-    std::fprintf(stderr, "smoothctl study: %s\n", std::string(clip.status().message()).c_str());
-    return kExitBadInput;
-  }
+  if (!clip.ok()) return cmd.Fail(kExitBadInput, clip.status().message());
   std::string channel = args.Get("channel");
   size_t column = 0;
   {
@@ -286,10 +252,9 @@ int RunStudy(const Words& words) {
       channel = named("root.RZ") != clip->channels.end() ? "root.RZ" : clip->channels[0].name;
     auto it = named(channel);
     if (it == clip->channels.end()) {
-      std::fprintf(stderr,
-                   "smoothctl study: --channel \"%s\": %s has no such channel (it has %s, ...)\n",
-                   channel.c_str(), in.c_str(), clip->channels[0].name.c_str());
-      return kExitUsage;
+      return cmd.Fail(kExitUsage,
+                      absl::StrFormat("--channel \"%s\": %s has no such channel (it has %s, ...)",
+                                      channel, in, clip->channels[0].name));
     }
     column = static_cast<size_t>(it - clip->channels.begin());
   }
@@ -303,10 +268,7 @@ int RunStudy(const Words& words) {
   std::optional<double> review_threshold;
   if (args.Has("review-threshold")) {
     absl::StatusOr<double> t = args.GetDouble("review-threshold");
-    if (!t.ok()) {
-      std::fprintf(stderr, "smoothctl study: %s\n", std::string(t.status().message()).c_str());
-      return kExitUsage;
-    }
+    if (!t.ok()) return cmd.Fail(kExitUsage, t.status().message());
     review_threshold = *t;
   }
   const std::vector<Config> configs = PaperConfigs(valid);
@@ -317,30 +279,21 @@ int RunStudy(const Words& words) {
   std::vector<v1::FilterSpec> beyond_filters;
   for (const BeyondConfig& c : beyond.configs) beyond_filters.push_back(c.filter);
 
-  absl::StatusOr<Connection> connection = ConnectFromFlags(args);
-  if (!connection.ok()) {
-    std::fprintf(stderr, "smoothctl study: %s\n",
-                 std::string(connection.status().message()).c_str());
-    return kExitUsage;
-  }
-  const std::string address = connection->address;
+  const Connection& connection = cmd.connection;
+  const std::string& address = connection.address;
   absl::StatusOr<ClipResult> result =
-      SmoothClip(*connection, StudyHeader(*clip, column, filters, review_threshold),
+      SmoothClip(connection, StudyHeader(*clip, column, filters, review_threshold),
                  Copies(*clip, column, filters.size()), cmd.timeout);
-  if (!result.ok()) {
-    std::fprintf(stderr, "smoothctl study: %s (server %s)\n",
-                 std::string(result.status().message()).c_str(), address.c_str());
-    return kExitServer;
-  }
+  if (!result.ok()) return cmd.ServerError(result.status());
   absl::StatusOr<ClipResult> more =
-      SmoothClip(*connection, StudyHeader(*clip, column, beyond_filters, review_threshold),
+      SmoothClip(connection, StudyHeader(*clip, column, beyond_filters, review_threshold),
                  Copies(*clip, column, beyond_filters.size()), cmd.timeout);
   if (more.ok()) {
     beyond.result = *std::move(more);
     // Only the labels of the default parameters come from here: without it they say "server
     // defaults".
-    auto stub = v1::Smoothd::NewStub(connection->channel);
-    auto context = connection->Context(cmd.timeout);
+    auto stub = v1::Smoothd::NewStub(connection.channel);
+    auto context = connection.Context(cmd.timeout);
     if (!stub->GetCapabilities(context.get(), {}, &beyond.caps).ok()) beyond.caps.Clear();
   } else {
     beyond.error = std::string(more.status().message());
@@ -379,12 +332,43 @@ int RunStudy(const Words& words) {
     if (absl::Status s = WriteReport(dir, std::filesystem::path(in).filename().string(), channel,
                                      *clip, column, configs, *result, beyond);
         !s.ok()) {
-      std::fprintf(stderr, "smoothctl study: %s\n", std::string(s.message()).c_str());
-      return kExitBadInput;
+      return cmd.Fail(kExitBadInput, s.message());
     }
     std::printf("Report: %s\n", (dir / "index.html").string().c_str());
   }
   return beyond.result.has_value() ? kExitOk : kExitServer;
+}
+
+}  // namespace
+
+Subcommand StudySubcommand() {
+  Subcommand s;
+  s.name = "study";
+  s.summary = "The paper's study on a clip's channel (Tables 4-7), and beyond.";
+  s.usage =
+      "Usage: smoothctl study IN [--channel NAME] [--report DIR] [flags]\n\n"
+      "Runs the paper's study (Section 3.2) on one channel of any clip: moving average\n"
+      "(asym. 2, 3; sym. 3, 5), cubic B-spline (n, 200, 100, 50, 25 control points,\n"
+      "clipped to the clip) and Kalman (Emea 0.005, 0.01, 0.02), in the paper's\n"
+      "convention and the textbook one, and prints Tables 4-7 for it. On CMU 11_01\n"
+      "root.RZ the paper-convention moving-average columns equal the paper's.\n\n"
+      "Then, beyond the paper, the service's other methods on the same channel, each\n"
+      "with its automatic or default parameters: B-spline with m chosen by GCV and by\n"
+      "the paper's %SM1 band, P-spline and Whittaker (lambda by GCV), Butterworth\n"
+      "(6 Hz), Savitzky-Golay, 1-euro (offline), constant-velocity RTS, and a robust\n"
+      "(Huber) B-spline: the parameter used, %SM1, %SM2, RMS deviation, review flag.\n"
+      "Everything is computed by the server (SmoothClip).\n\n"
+      "Example: smoothctl study 11_01.amc --channel root.RZ --report study/\n";
+  s.min_positionals = s.max_positionals = 1;
+  s.flags = ClipInputFlags();
+  s.flags.push_back(
+      {"channel", "NAME", "The channel to study.", "root.RZ if present, else the first", false});
+  s.flags.push_back(
+      {"report", "DIR", "Also write DIR/index.html with the tables and SVG figures.", ""});
+  s.flags.push_back({"review-threshold", "PCT", "%SM1 above which a result is starred.",
+                     "server default", false});
+  s.run = Study;
+  return s;
 }
 
 }  // namespace smoothd::client

@@ -164,7 +164,7 @@ const ParamTable<BSplineParams>& BSplineParamTable() {
         ParamSpec()
             .Doc("Control points m.")
             .Limits("degree + 1 to the valid samples of every channel")
-            .Default("required"));
+            .Default("required (or control_points_per_second, or auto_control_points)"));
     t->Add(
         "gap_penalty", [](auto& p) -> auto& { return p.gap_penalty; },
         ParamSpec()

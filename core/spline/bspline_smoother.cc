@@ -28,7 +28,7 @@ const ParamTable<BSplineSmootherParams>& BSplineSmootherParamTable() {
             .Range(Above(0.0))
             .Doc("Control points per second of clip, rounded (instead of control_points).")
             .Limits("at most one per sample of the clip")
-            .Default("(or this)"));
+            .Default("not set"));
     t->AddNested(
         "auto_control_points", [](auto& p) -> auto& { return p.auto_control_points; },
         AutoControlPointsParamTable());

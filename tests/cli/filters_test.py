@@ -390,7 +390,7 @@ class FiltersTest(CliTestCase):
                 (["--filter", "bspline", "--control-points", "10", "--cutoff", "6"],
                  "--cutoff: not a parameter of bspline (butterworth reads it)"),
                 (["--filter", "pspline", "--process-noise", "1"],
-                 "--process-noise: not a parameter of pspline (constant_velocity and kalman read it)"),
+                 "--process-noise: not a parameter of pspline (kalman and constant_velocity read it)"),
                 (["--filter", "whittaker", "--order", "2"],
                  "--order: not a parameter of whittaker (butterworth reads it)"),
                 (["--filter", "ma", "--polyorder", "2"],
@@ -444,23 +444,45 @@ class FiltersTest(CliTestCase):
             self.assertExit(result, 3)
             self.assertIn(field, result.stderr)
 
-    def test_help_lists_every_new_flag_with_its_default(self):
+    def test_help_lists_every_flag_with_the_servers_default(self):
+        # smoothctl's filter flags and their help come from the server's own parameter tables
+        # (its build's GetCapabilities, client/filter_catalog.h): each single-filter flag's
+        # default is the one the server reports, read here from `capabilities --json`.
         smooth = harness.run([ctx.ARGS.smoothctl, "smooth", "--help"]).stdout
         lines = {l.split()[0]: l for l in smooth.splitlines() if l.startswith("  --")}
-        for flag in ("--sm1-band", "--min-control-points", "--max-control-points",
-                     "--robust-tuning", "--robust-iterations", "--penalty-order", "--criterion",
-                     "--order", "--cutoff", "--polyorder", "--min-cutoff", "--beta", "--d-cutoff",
-                     "--measurement-noise", "--gap-penalty", "--initial-estimate"):
-            self.assertIn("(default: server default)", lines[flag], flag)
+        caps = json.loads(smoothctl("capabilities", "--json").stdout)
+        default = {(f["name"], p["name"]): p.get("default_value", "")
+                   for f in caps["filters"] for p in f.get("parameters", [])}
+        for flag, filter_, param in (
+                ("--min-control-points", "bspline", "auto_control_points.min_control_points"),
+                ("--max-control-points", "bspline", "auto_control_points.max_control_points"),
+                ("--robust-tuning", "bspline", "robust.tuning"),
+                ("--robust-iterations", "bspline", "robust.max_iterations"),
+                ("--order", "butterworth", "order"), ("--cutoff", "butterworth", "cutoff_hz"),
+                ("--polyorder", "savitzky_golay", "polyorder"),
+                ("--min-cutoff", "one_euro", "min_cutoff"), ("--beta", "one_euro", "beta"),
+                ("--d-cutoff", "one_euro", "d_cutoff"),
+                ("--measurement-noise", "constant_velocity", "measurement_noise"),
+                ("--gap-penalty", "bspline", "gap_penalty"),
+                ("--initial-estimate", "kalman", "initial_estimate")):
+            self.assertTrue(default[(filter_, param)], (filter_, param))
+            self.assertIn("(default: server default: %s)" % default[(filter_, param)],
+                          lines[flag], flag)
+        # A flag two filters read states both filters' defaults, or one when they agree.
+        self.assertIn("(default: server default: kalman 0.0001, constant_velocity 500000)",
+                      lines["--process-noise"])
+        self.assertIn("(default: server default: 2)", lines["--penalty-order"])
+        self.assertIn("(default: server default: 10,15)", lines["--sm1-band"])
         self.assertIn("--control-points N|auto|auto:sm1", smooth)
         self.assertIn("(default: off)", lines["--robust"])
-        self.assertIn("server default, chosen per channel by --criterion", lines["--lambda"])
+        self.assertIn("chosen by criterion", lines["--lambda"])
         self.assertIn("(default: bspline)", lines["--filter"])
         for flag in ("--forward-only", "--raw-rotations"):
             self.assertIn(flag, lines)
-        # --process-noise says which filter reads it as what.
-        self.assertIn("Kalman: q added to Eest every frame", lines["--process-noise"])
-        self.assertIn("constant_velocity: the acceleration's spectral density", lines["--process-noise"])
+        # --process-noise says which filter reads it as what: the server's own docs.
+        self.assertIn("kalman: q added to Eest every frame", lines["--process-noise"])
+        self.assertIn("constant_velocity: The acceleration's spectral density",
+                      lines["--process-noise"])
         self.assertIn("  butterworth        --order --cutoff", smooth)
         stream = harness.run([ctx.ARGS.smoothctl, "stream", "--help"]).stdout
         stream_flags = {l.split()[0] for l in stream.splitlines() if l.startswith("  --")}
@@ -470,3 +492,17 @@ class FiltersTest(CliTestCase):
         # Offline filters are marked: the server, not the client, refuses them in a stream.
         self.assertIn("  butterworth*       --order --cutoff", stream)
         self.assertIn("  one_euro           --min-cutoff --beta --d-cutoff", stream)
+        # -h is --help; every subcommand has both.
+        for command in ("smooth", "stream", "study", "batch", "demo", "health", "capabilities"):
+            short = harness.run([ctx.ARGS.smoothctl, command, "-h"])
+            self.assertExit(short, 0)
+            self.assertTrue(short.stdout.startswith("Usage: smoothctl %s" % command), command)
+        # One version, CMake's project(VERSION): both binaries and GetCapabilities say it.
+        for binary, name in ((ctx.ARGS.smoothctl, "smoothctl"), (ctx.ARGS.smoothd, "smoothd")):
+            version = harness.run([binary, "--version"])
+            self.assertExit(version, 0)
+            self.assertEqual(version.stdout, "%s %s\n" % (name, caps["version"]))
+        help_ = harness.run([ctx.ARGS.smoothd, "--help"])
+        self.assertExit(help_, 0)
+        self.assertTrue(help_.stdout.startswith("smoothd: smooths motion-capture signals"),
+                        help_.stdout[:80])

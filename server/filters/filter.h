@@ -45,9 +45,18 @@ struct NoFilterParams {};
 // registry of filters: its alternatives, in FilterSpec's field order, one a filter, each with
 // its descriptor DescriptorOf<Params>() (server/filters/<name>.cc). Adding a filter adds its
 // struct here; registry_test checks the order and that every FilterSpec field has one.
-using ResolvedFilter = std::variant<NoFilterParams, MovingAverageParams, BSplineSmootherParams,
-                                    KalmanParams, PSplineParams, WhittakerParams, ButterworthParams,
-                                    SavitzkyGolayParams, OneEuroParams, ConstantVelocityParams>;
+using ResolvedFilter = std::variant<  // The FilterSpec field:
+    NoFilterParams,                   // none
+    MovingAverageParams,              // moving_average
+    BSplineSmootherParams,            // bspline
+    KalmanParams,                     // kalman
+    PSplineParams,                    // pspline
+    WhittakerParams,                  // whittaker
+    ButterworthParams,                // butterworth
+    SavitzkyGolayParams,              // savitzky_golay
+    OneEuroParams,                    // one_euro
+    ConstantVelocityParams            // constant_velocity
+    >;
 
 // Where a filter runs: SmoothClip (whole clips) or StreamFilter (causal, sample by sample).
 enum class FilterUse { kOffline, kStreaming };

@@ -23,6 +23,7 @@
 #include "core/filters/kalman_cv.h"
 #include "core/filters/moving_average.h"
 #include "core/filters/one_euro.h"
+#include "core/filters/running_median.h"
 #include "core/filters/savitzky_golay.h"
 #include "core/params/param_table.h"
 #include "core/penalized/pspline.h"
@@ -55,7 +56,8 @@ using ResolvedFilter = std::variant<  // The FilterSpec field:
     ButterworthParams,                // butterworth
     SavitzkyGolayParams,              // savitzky_golay
     OneEuroParams,                    // one_euro
-    ConstantVelocityParams            // constant_velocity
+    ConstantVelocityParams,           // constant_velocity
+    RunningMedianParams               // running_median
     >;
 
 // Where a filter runs: SmoothClip (whole clips) or StreamFilter (causal, sample by sample).

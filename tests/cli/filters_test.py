@@ -85,6 +85,33 @@ class FiltersTest(CliTestCase):
                                  "--polyorder", "2")
         self.assertClose(out, ref.savitzky_golay(self.values, 15, 2), 1e-9, "savgol(15, 2)")
 
+    def test_running_median_equals_scipy_median_filter_with_its_gaps_reported(self):
+        # A filter added through the server's registry alone: smoothctl's --filter and --window
+        # reach it with no client edit (the flags come from the server's parameter tables).
+        spiked = synthetic(300, seed=5)
+        spiked[[30, 31, 120, 200], 0] += [80.0, -60.0, 120.0, -150.0]  # arm.rx: degrees, |step| < 180.
+        spiked[50:53, 1] = np.nan  # Shorter than the window: filled.
+        spiked[150:170, 2] = np.nan  # Longer: its middle is not.
+        source = tmp("filters", "spiked.csv")
+        ref.write_csv(source, NAMES, spiked, rate=RATE)
+        values = ref.Csv(source).values  # As smoothctl reads them.
+        for window in (5, 9):
+            out, results = self.smooth("median-%d.csv" % window, "--filter", "running_median",
+                                       "--window", str(window), source=source)
+            # A median is one of its window's samples: equal to the bit, not to a tolerance.
+            want = ref.running_median(values, window)
+            got = ref.Csv(out).values
+            self.assertTrue(np.array_equal(got, want, equal_nan=True), "window %d" % window)
+            self.assertEqual({r["gap_fill"] for r in results.values()}, {"window"})
+            self.assertEqual([g.get("filled", False) for g in results["hip.tx"]["gaps"]], [True])
+            self.assertEqual([g.get("filled", False) for g in results["pressure"]["gaps"]],
+                             [False])
+        # The default window is the server's (capabilities), 5.
+        out, _ = self.smooth("median-default.csv", "--filter", "running_median", source=source)
+        self.assertEqual(capabilities()["running_median"]["window"], "5")
+        self.assertTrue(np.array_equal(ref.Csv(out).values, ref.running_median(values, 5),
+                                       equal_nan=True))
+
     def test_whittaker_fixed_lambda_equals_the_penalized_normal_equations(self):
         for lam, order in ((50.0, 2), (400.0, 3)):
             out, results = self.smooth_csv("whittaker-%g.csv" % lam, "--filter", "whittaker",

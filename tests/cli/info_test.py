@@ -147,7 +147,7 @@ class CapabilitiesTest(CliTestCase):
 
     # smoothd.proto's FilterSpec fields, in field order.
     FILTERS = ["none", "moving_average", "bspline", "kalman", "pspline", "whittaker",
-               "butterworth", "savitzky_golay", "one_euro", "constant_velocity"]
+               "butterworth", "savitzky_golay", "one_euro", "constant_velocity", "running_median"]
 
     def test_lists_every_filter_and_the_default_limits(self):
         result = smoothctl("capabilities")

@@ -18,7 +18,7 @@ code).
 import re
 
 import numpy as np
-from scipy import signal
+from scipy import ndimage, signal
 from scipy.interpolate import BSpline, make_lsq_spline, make_smoothing_spline
 
 
@@ -90,6 +90,24 @@ def butterworth(y, cutoff_hz, rate, order=2):
 def savitzky_golay(y, window, polyorder):
     return signal.savgol_filter(np.asarray(y, dtype=float), window, polyorder, mode="interp",
                                 axis=0)
+
+
+def running_median(y, window):
+    """scipy.ndimage.median_filter per column, mode "nearest"; with NaN, numpy.nanmedian over
+    the same (clamped) windows, NaN where a window has no sample."""
+    y = np.asarray(y, dtype=float)
+    if not np.isnan(y).any():
+        return np.column_stack([ndimage.median_filter(y[:, c], size=window, mode="nearest")
+                                for c in range(y.shape[1])])
+    n, h = y.shape[0], window // 2
+    out = np.full_like(y, np.nan)
+    for f in range(n):
+        w = y[np.clip(np.arange(f - h, f + h + 1), 0, n - 1)]
+        for c in range(y.shape[1]):
+            valid = w[~np.isnan(w[:, c]), c]
+            if valid.size:
+                out[f, c] = np.median(valid)
+    return out
 
 
 def difference_matrix(n, order):

@@ -1,9 +1,9 @@
 // The numerical core's filters beyond the paper on random parameters and data: FilterButterworth,
 // SavitzkyGolay, FitWhittaker, FitPSpline, FitBSplineAuto, FitBSplineRobust,
 // OneEuroFilter(Clip), ConstantVelocityKalman / FilterConstantVelocity / FitConstantVelocity, and
-// the angle unwrapping (UnwrapDegrees, RewrapDegrees, AngleUnwrapper, TurnLog). Each must return a
-// Status for any input, and when it succeeds the result must keep the properties its header
-// promises:
+// the angle unwrapping (UnwrapDegrees, RewrapDegrees, AngleUnwrapper, TurnLog),
+// FilterRunningMedian. Each must return a Status for any input, and when it succeeds the result
+// must keep the properties its header promises:
 //   - the output has the clip's shape, per-channel reports one entry a channel;
 //   - on tame data (finite, |x| <= 1e100) the output is finite, gaps included, wherever the
 //     header says gaps are filled (Butterworth, Savitzky-Golay, Whittaker, P-spline, the B-spline
@@ -15,6 +15,8 @@
 //     P-spline of penalty order >= 2, RTS);
 //   - the streaming filters equal the clip functions sample for sample, and State / Restore
 //     continues bit for bit (one_euro.h, kalman_cv.h, angles.h); a refused Restore changes nothing;
+//   - the running median is numpy.nanmedian of each clamped window, the samples' own values
+//     (written out here, sample by sample, with std::nth_element);
 //   - unwrapping is numpy.unwrap (corrections exact multiples of 360, steps within [-180, 180]),
 //     unwrap then rewrap of an unchanged channel gives the input back (bit for bit where no turn
 //     was added, within rounding elsewhere), and the streaming forms agree where angles.h says.
@@ -35,6 +37,7 @@
 #include "core/filters/butterworth.h"
 #include "core/filters/kalman_cv.h"
 #include "core/filters/one_euro.h"
+#include "core/filters/running_median.h"
 #include "core/filters/savitzky_golay.h"
 #include "core/penalized/lambda_search.h"
 #include "core/penalized/pspline.h"
@@ -900,12 +903,47 @@ void FuzzAngles(FuzzedDataProvider& in, const Clip& clip) {
     SMOOTHD_FUZZ_CHECK(SameState(before, probe.state()), where + "refused Restore");
 }
 
+void FuzzRunningMedian(FuzzedDataProvider& in, const Clip& clip) {
+  RunningMedianParams params;
+  params.window = in.ConsumeIntegralInRange<int>(-1, 2 * static_cast<int>(clip.frames) + 3);
+  const absl::StatusOr<FrameMatrix> out = FilterRunningMedian(clip.view(), params);
+  if (!out.ok()) return;
+  const std::string where =
+      absl::StrCat("running_median{window=", params.window, "} ", clip.Describe(), ": ");
+  SMOOTHD_FUZZ_CHECK(out->rows() == clip.frames && out->cols() == clip.channels, where);
+  const int64_t h = params.window / 2;
+  std::vector<double> window;
+  for (int64_t c = 0; c < clip.channels; ++c) {
+    for (int64_t f = 0; f < clip.frames; ++f) {
+      window.clear();
+      for (int64_t k = f - h; k <= f + h; ++k) {
+        const double v = clip.at(std::clamp<int64_t>(k, 0, clip.frames - 1), c);
+        if (!std::isnan(v)) window.push_back(v);
+      }
+      double want = std::numeric_limits<double>::quiet_NaN();
+      if (!window.empty()) {
+        const size_t mid = window.size() / 2;
+        std::nth_element(window.begin(), window.begin() + static_cast<int64_t>(mid), window.end());
+        want = window[mid];
+        if (window.size() % 2 == 0) {
+          const double below =
+              *std::max_element(window.begin(), window.begin() + static_cast<int64_t>(mid));
+          want = (below + want) / 2.0;
+        }
+      }
+      SMOOTHD_FUZZ_CHECK(SameSample((*out)(f, c), want),
+                         absl::StrCat(where, "frame ", f, " channel ", c, " = ", (*out)(f, c),
+                                      ", the window's median ", want));
+    }
+  }
+}
+
 }  // namespace
 }  // namespace smoothd::fuzz
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   FuzzedDataProvider in(data, size);
-  const int which = in.ConsumeIntegralInRange<int>(0, 9);
+  const int which = in.ConsumeIntegralInRange<int>(0, 10);
   smoothd::fuzz::Clip clip = smoothd::fuzz::MakeClip(in);
   smoothd::fuzz::Scrub(in, clip);
   switch (which) {
@@ -935,6 +973,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       break;
     case 8:
       smoothd::fuzz::FuzzRts(in, clip);
+      break;
+    case 10:
+      smoothd::fuzz::FuzzRunningMedian(in, clip);
       break;
     default:
       smoothd::fuzz::FuzzAngles(in, clip);

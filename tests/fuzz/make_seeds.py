@@ -80,7 +80,7 @@ def clip_seeds(pb):
         "bspline_buffered_gaps": clip(pb.FilterSpec(bspline=pb.BSpline(
             degree=3, control_points_per_second=20, derivatives=1)), declared=False,
             missing={(f, 1) for f in range(10, 25)}),
-        "moving_average_paper": clip(pb.FilterSpec(moving_average=pb.FilterMovingAverage(
+        "moving_average_paper": clip(pb.FilterSpec(moving_average=pb.MovingAverage(
             window=5, type=pb.WINDOW_TYPE_CENTERED, convention=pb.CONVENTION_PAPER)),
             response_chunk_frames=7),
         "kalman_overrides": clip(pb.FilterSpec(kalman=pb.Kalman(measurement_error=0.005)),
@@ -101,7 +101,9 @@ def clip_seeds(pb):
                                missing={(f, 2) for f in range(0, 6)}),
         "butterworth_short": clip(pb.FilterSpec(butterworth=pb.Butterworth(
             order=3, cutoff_hz=10)), frames=9),
-        "savgol": clip(pb.FilterSpec(savitzky_golay=pb.FilterSavitzkyGolay(window=7, polyorder=2))),
+        "savgol": clip(pb.FilterSpec(savitzky_golay=pb.SavitzkyGolay(window=7, polyorder=2))),
+        "running_median_gaps": clip(pb.FilterSpec(running_median=pb.RunningMedian(window=7)),
+                                    missing={(f, 1) for f in range(3, 12)}),
         "one_euro_and_rts": clip(pb.FilterSpec(one_euro=pb.OneEuro(beta=0.5)), overrides=[
             pb.ChannelOverride(kind=R, filter=pb.FilterSpec(
                 constant_velocity=pb.ConstantVelocityKalman()))]),
@@ -132,7 +134,7 @@ def stream_seeds(pb):
     seeds = {
         "kalman": stream(pb.FilterSpec(kalman=pb.Kalman(process_noise=1e-3,
                                                         adaptive_process_noise=0.1))),
-        "trailing_average_batches": stream(pb.FilterSpec(moving_average=pb.FilterMovingAverage(
+        "trailing_average_batches": stream(pb.FilterSpec(moving_average=pb.MovingAverage(
             window=3, type=pb.WINDOW_TYPE_TRAILING)), per_request=4,
             missing={(3, 0), (4, 0)}),
         "none_with_override": stream(pb.FilterSpec(none=pb.NoFilter()), overrides=[
@@ -157,9 +159,9 @@ def core_seeds():
 
 
 def core_filter_seeds():
-    # The same for fuzz_core_filters: its last byte picks one of ten functions (modulo 10).
+    # The same for fuzz_core_filters: its last byte picks one of eleven functions (modulo 11).
     rng = random.Random(20261215)
-    for which in range(10):
+    for which in range(11):
         for size in (64, 512, 4096):
             data = bytearray(rng.getrandbits(8) for _ in range(size))
             data[-1] = which

@@ -1,7 +1,6 @@
 #include "client/study_beyond.h"
 
 #include <algorithm>
-#include <initializer_list>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
@@ -23,18 +22,6 @@ std::string DefaultOf(const v1::Capabilities& caps, const std::string& filter,
   return "";
 }
 
-// "window 11, polyorder 3"; "server defaults" when the server did not say.
-std::string ServerDefaults(const v1::Capabilities& caps, const std::string& filter,
-                           std::initializer_list<const char*> names) {
-  std::vector<std::string> parts;
-  for (const char* name : names) {
-    const std::string value = DefaultOf(caps, filter, name);
-    if (value.empty()) return "server defaults";
-    parts.push_back(absl::StrCat(name, " ", value));
-  }
-  return absl::StrJoin(parts, ", ");
-}
-
 // "10-15": the server's default %SM1 band.
 std::string Band(const v1::Capabilities& caps) {
   const std::string lo = DefaultOf(caps, "bspline", "auto_control_points.min_pct_sm1");
@@ -42,39 +29,68 @@ std::string Band(const v1::Capabilities& caps) {
   return lo.empty() || hi.empty() ? "default" : absl::StrCat(lo, "-", hi);
 }
 
-// The parameter a row's method used: what the server chose (m, lambda) or its defaults.
+// "cutoff_hz 6, order 2": the filter's numbers the row set, then the server's defaults of the
+// others (GetCapabilities); "server defaults" when the server did not list the filter.
+std::string ParametersUsed(const v1::FilterSpec& spec, const v1::Capabilities& caps) {
+  const google::protobuf::FieldDescriptor* chosen = spec.GetReflection()->GetOneofFieldDescriptor(
+      spec, v1::FilterSpec::descriptor()->FindOneofByName("filter"));
+  if (chosen == nullptr) return "";
+  const google::protobuf::Message& message = spec.GetReflection()->GetMessage(spec, chosen);
+  const google::protobuf::Reflection& r = *message.GetReflection();
+  for (const v1::FilterInfo& f : caps.filters()) {
+    if (f.name() != chosen->name()) continue;
+    std::vector<std::string> set, defaults;  // What the row set first.
+    for (const v1::ParameterInfo& p : f.parameters()) {
+      if (p.type() != "int" && p.type() != "double") continue;
+      const google::protobuf::FieldDescriptor* field =
+          message.GetDescriptor()->FindFieldByName(p.name());
+      std::string value = p.default_value();
+      const bool given = field != nullptr && field->has_presence() && r.HasField(message, field);
+      if (given) {
+        switch (field->cpp_type()) {
+          case google::protobuf::FieldDescriptor::CPPTYPE_DOUBLE:
+            value = absl::StrCat(r.GetDouble(message, field));
+            break;
+          case google::protobuf::FieldDescriptor::CPPTYPE_INT32:
+            value = absl::StrCat(r.GetInt32(message, field));
+            break;
+          case google::protobuf::FieldDescriptor::CPPTYPE_INT64:
+            value = absl::StrCat(r.GetInt64(message, field));
+            break;
+          default:
+            break;
+        }
+      }
+      (given ? set : defaults).push_back(absl::StrCat(p.name(), " ", value));
+    }
+    set.insert(set.end(), defaults.begin(), defaults.end());
+    return absl::StrJoin(set, ", ");
+  }
+  return "server defaults";
+}
+
+// The parameter a row's method used: what the server reports it chose or did (the robust fit's
+// outliers, m, lambda), else the filter's numbers.
 std::string BeyondParameter(const v1::FilterSpec& spec, const v1::ChannelResult& r,
                             const v1::Capabilities& caps) {
   const v1::AutoChoice& a = r.auto_choice();
-  switch (spec.filter_case()) {
-    case v1::FilterSpec::kBspline:
-      if (spec.bspline().has_robust()) {
-        return absl::StrFormat("%d outliers, %d iterations%s", r.robust().outliers(),
-                               r.robust().iterations(),
-                               r.robust().converged() ? "" : ", not converged");
-      }
-      if (a.criterion() == "sm1_band") {
-        return absl::StrFormat("m = %d, %s the %s %%SM1 band", r.control_points(),
-                               a.in_band() ? "in" : "closest to (outside)", Band(caps));
-      }
-      return absl::StrFormat("m = %d, %s %.4g", r.control_points(), a.criterion(), a.score());
-    case v1::FilterSpec::kPspline:
-      return absl::StrFormat("lambda = %.6g, dof %.1f, m = %d", r.lambda(), r.effective_dof(),
-                             r.control_points());
-    case v1::FilterSpec::kWhittaker:
-      return absl::StrFormat("lambda = %.6g, dof %.1f", r.lambda(), r.effective_dof());
-    case v1::FilterSpec::kButterworth:
-      return absl::StrCat("cutoff_hz ", spec.butterworth().cutoff_hz(), ", ",
-                          ServerDefaults(caps, "butterworth", {"order"}));
-    case v1::FilterSpec::kSavitzkyGolay:
-      return ServerDefaults(caps, "savitzky_golay", {"window", "polyorder"});
-    case v1::FilterSpec::kOneEuro:
-      return ServerDefaults(caps, "one_euro", {"min_cutoff", "beta", "d_cutoff"});
-    case v1::FilterSpec::kConstantVelocity:
-      return ServerDefaults(caps, "constant_velocity", {"measurement_noise", "process_noise"});
-    default:
-      return "";
+  if (r.has_robust()) {
+    return absl::StrFormat("%d outliers, %d iterations%s", r.robust().outliers(),
+                           r.robust().iterations(),
+                           r.robust().converged() ? "" : ", not converged");
   }
+  if (a.criterion() == "sm1_band") {
+    return absl::StrFormat("m = %d, %s the %s %%SM1 band", r.control_points(),
+                           a.in_band() ? "in" : "closest to (outside)", Band(caps));
+  }
+  if (r.has_lambda()) {
+    return absl::StrCat(absl::StrFormat("lambda = %.6g, dof %.1f", r.lambda(), r.effective_dof()),
+                        r.control_points() > 0 ? absl::StrCat(", m = ", r.control_points()) : "");
+  }
+  if (r.has_auto_choice()) {
+    return absl::StrFormat("m = %d, %s %.4g", r.control_points(), a.criterion(), a.score());
+  }
+  return ParametersUsed(spec, caps);
 }
 
 }  // namespace

@@ -94,7 +94,7 @@ inline bool SameSample(double a, double b) { return (std::isnan(a) && std::isnan
 // The byte consumption is part of the committed seeds' meaning: changing it changes what every
 // seed tests. Only for targets that include core/signal/clip.h first: the readers' targets link
 // smoothd_formats, which does not pass Eigen's include path on.
-#ifdef SMOOTHD_CORE_CLIP_H_
+#ifdef SMOOTHD_CORE_SIGNAL_CLIP_H_
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
@@ -221,7 +221,7 @@ struct Range {
   }
   bool Holds(double v, double tol) const { return v >= lo - tol && v <= hi + tol; }
 };
-#endif  // SMOOTHD_CORE_CLIP_H_
+#endif  // SMOOTHD_CORE_SIGNAL_CLIP_H_
 
 }  // namespace smoothd::fuzz
 

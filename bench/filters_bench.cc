@@ -16,6 +16,7 @@
 #include "core/filters/butterworth.h"
 #include "core/filters/kalman_cv.h"
 #include "core/filters/one_euro.h"
+#include "core/filters/running_median.h"
 #include "core/filters/savitzky_golay.h"
 #include "core/penalized/pspline.h"
 #include "core/penalized/whittaker.h"
@@ -96,6 +97,12 @@ void BM_SavitzkyGolay(benchmark::State& state) {
 void BM_OneEuro(benchmark::State& state) {
   Run(state, [](const ClipView& v) { return FilterOneEuro(v, OneEuroParams{}); });
 }
+void BM_RunningMedian(benchmark::State& state) {
+  Run(state, [](const ClipView& v) { return FilterRunningMedian(v, RunningMedianParams{}); });
+}
+void BM_RunningMedian21(benchmark::State& state) {
+  Run(state, [](const ClipView& v) { return FilterRunningMedian(v, RunningMedianParams{21}); });
+}
 void BM_ConstantVelocityRts(benchmark::State& state) {
   Run(state, [](const ClipView& v) { return FitConstantVelocity(v, ConstantVelocityParams{}); });
 }
@@ -114,6 +121,8 @@ SMOOTHD_FILTER_BENCH(BM_Butterworth);
 SMOOTHD_FILTER_BENCH(BM_SavitzkyGolay);
 SMOOTHD_FILTER_BENCH(BM_OneEuro);
 SMOOTHD_FILTER_BENCH(BM_ConstantVelocityRts);
+SMOOTHD_FILTER_BENCH(BM_RunningMedian);
+SMOOTHD_FILTER_BENCH(BM_RunningMedian21);
 
 }  // namespace
 }  // namespace smoothd

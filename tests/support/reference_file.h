@@ -191,6 +191,22 @@ std::vector<const Case*> CasesInGroup(const std::map<std::string, Case>& cases,
   return out;
 }
 
+// The keys every case block has, into a Case's members filter, group and signal; false for
+// any other key (the case's own, for its parser).
+template <typename Case>
+bool ParseCaseCommonKey(const std::string& key, std::istringstream& words, Case& c) {
+  if (key == "filter") {
+    words >> c.filter;
+  } else if (key == "group") {
+    words >> c.group;
+  } else if (key == "signal") {
+    words >> c.signal;
+  } else {
+    return false;
+  }
+  return true;
+}
+
 // filters_scipy_reference.txt: its signals, and the cases of one filter (a Case has the
 // members name, group and signal, the name of its signal).
 template <typename Case>

@@ -35,12 +35,8 @@ Case ParseCase(const testing::ReferenceBlock& block) {
   Case c;
   c.name = block.name;
   testing::ForEachBlockLine(block, [&](const std::string& key, std::istringstream& words) {
-    if (key == "filter") {
-      words >> c.filter;
-    } else if (key == "group") {
-      words >> c.group;
-    } else if (key == "signal") {
-      words >> c.signal;
+    if (testing::ParseCaseCommonKey(key, words, c)) {
+      // filter, group, signal.
     } else if (key == "window") {
       words >> c.window;
     } else if (key == "source") {

@@ -16,16 +16,20 @@ void CompleteReports(const ResolvedFilter& filter, const ClipView* clip, Offline
     v1::ChannelResult& r = result.reports[c];
     r.set_gap_fill(gap_fill);
     if (result.gaps_listed || clip == nullptr) continue;
-    for (const Gap& gap : FindGaps(*clip, static_cast<int64_t>(c))) {
-      v1::Gap* g = r.add_gaps();
-      g->set_first_frame(gap.first);
-      g->set_frame_count(gap.count);
-      g->set_filled(true);  // The session clears it where the output is NaN.
-    }
+    AddGaps(FindGaps(*clip, static_cast<int64_t>(c)), r);
   }
 }
 
 }  // namespace
+
+void AddGaps(const std::vector<Gap>& gaps, v1::ChannelResult& out) {
+  for (const Gap& gap : gaps) {
+    v1::Gap* g = out.add_gaps();
+    g->set_first_frame(gap.first);
+    g->set_frame_count(gap.count);
+    g->set_filled(true);
+  }
+}
 
 absl::StatusOr<OfflineResult> RunOffline(const ResolvedFilter& filter, const ClipView& clip,
                                          absl::string_view prefix) {

@@ -7,9 +7,14 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
 #include "core/signal/clip.h"
+#include "core/signal/gaps.h"
 #include "server/filters/filter.h"
 
 namespace smoothd::server {
+
+// Appends `gaps` to the report, each marked filled (the session clears it where the output is
+// NaN).
+void AddGaps(const std::vector<Gap>& gaps, v1::ChannelResult& out);
 
 // `prefix` goes before core's errors ("header.filter.").
 absl::StatusOr<OfflineResult> RunOffline(const ResolvedFilter& filter, const ClipView& clip,

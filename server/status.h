@@ -5,14 +5,16 @@
 #include "absl/strings/string_view.h"
 
 #include "absl/status/status.h"
+#include "core/params/param_table.h"
 #include "grpcpp/support/status.h"
 
 namespace smoothd::server {
 
 grpc::Status ToGrpcStatus(const absl::Status& status);
 
-// The same status with `prefix` before its message ("header.filter." + "bspline.degree = 9...").
-absl::Status Prefixed(absl::string_view prefix, const absl::Status& status);
+// Prefixed(prefix, status), core/params/param_table.h, puts where a field was given before a
+// message: "header.filter." + "bspline.degree = 9...".
+using ::smoothd::Prefixed;
 
 }  // namespace smoothd::server
 

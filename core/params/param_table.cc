@@ -126,6 +126,11 @@ std::string ParamValueProblem(const ParamInfo& info, const ParamValue& value) {
   return "";
 }
 
+absl::Status Prefixed(absl::string_view prefix, const absl::Status& status) {
+  if (status.ok()) return status;
+  return absl::Status(status.code(), absl::StrCat(prefix, status.message()));
+}
+
 absl::Status ParamOutOfRange(absl::string_view table, const ParamInfo& info,
                              const ParamValue& value, absl::string_view problem) {
   return absl::InvalidArgumentError(

@@ -294,6 +294,10 @@ class ParamTable {
 // The check of one value against its row; "" when it passes, else the reason ("must be >= 1").
 std::string ParamValueProblem(const ParamInfo& info, const ParamValue& value);
 
+// The same status with `prefix` before its message ("bspline." + "robust.tuning = ..."): where a
+// nested struct's or a request's field sits. OK stays OK.
+absl::Status Prefixed(absl::string_view prefix, const absl::Status& status);
+
 // "moving_average.window = 0: must be >= 1".
 absl::Status ParamOutOfRange(absl::string_view table, const ParamInfo& info,
                              const ParamValue& value, absl::string_view problem);

@@ -3,19 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
-#include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 
 namespace smoothd {
-namespace {
-
-absl::Status Prefixed(absl::string_view prefix, const absl::Status& status) {
-  if (status.ok()) return status;
-  return absl::Status(status.code(), absl::StrCat(prefix, status.message()));
-}
-
-}  // namespace
-
 const ParamTable<BSplineSmootherParams>& BSplineSmootherParamTable() {
   static const auto* const table = [] {
     auto* t = new ParamTable<BSplineSmootherParams>(BSplineParamTable().name(),

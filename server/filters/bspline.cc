@@ -9,18 +9,10 @@
 #include "core/spline/bspline_fit.h"
 #include "core/spline/bspline_robust.h"
 #include "server/filters/filter.h"
+#include "server/offline_filter.h"
 
 namespace smoothd::server {
 namespace {
-
-void AddGaps(const std::vector<Gap>& gaps, v1::ChannelResult& out) {
-  for (const Gap& gap : gaps) {
-    v1::Gap* g = out.add_gaps();
-    g->set_first_frame(gap.first);
-    g->set_frame_count(gap.count);
-    g->set_filled(true);  // The session clears it where the output is NaN.
-  }
-}
 
 void AddChannelSpline(const ChannelSpline& spline, v1::ChannelResult& out) {
   out.set_control_points(spline.control_points);

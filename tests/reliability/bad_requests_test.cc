@@ -268,8 +268,10 @@ TEST(BadRequestsTest, TenThousandBadRequestsGetTheirCodesAndDoNotGrowTheServer) 
   EXPECT_GT(stream.sent, 10);
 
   // The server logged each bad call as the error its client got, and nothing else went wrong.
+  const std::vector<RpcLine> lines =
+      server->RpcLinesOnceThereAre(static_cast<size_t>(kCalls) + 2, 10s);
   std::map<std::string, int> logged;
-  for (const RpcLine& line : server->RpcLines()) ++logged[line.status];
+  for (const RpcLine& line : lines) ++logged[line.status];
   EXPECT_EQ(logged["OK"], 2) << server->Tail();
   int logged_bad = 0;
   for (const auto& [status, n] : logged) {

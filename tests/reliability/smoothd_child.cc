@@ -140,6 +140,17 @@ std::vector<RpcLine> SmoothdChild::RpcLines() const {
   return out;
 }
 
+std::vector<RpcLine> SmoothdChild::RpcLinesOnceThereAre(size_t count,
+                                                        std::chrono::milliseconds timeout) const {
+  const auto give_up = std::chrono::steady_clock::now() + timeout;
+  std::vector<RpcLine> lines = RpcLines();
+  while (lines.size() < count && std::chrono::steady_clock::now() < give_up) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    lines = RpcLines();
+  }
+  return lines;
+}
+
 std::optional<RpcLine> SmoothdChild::WaitForRpc(const std::function<bool(const RpcLine&)>& match,
                                                 std::chrono::milliseconds timeout) {
   std::optional<std::string> line = process_->WaitForLine(

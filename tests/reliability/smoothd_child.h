@@ -59,6 +59,10 @@ class SmoothdChild {
 
   // Every rpc line logged so far, in order.
   std::vector<RpcLine> RpcLines() const;
+  // The rpc lines once there are at least `count` (or, after `timeout`, the ones there are). A
+  // call's line is written after its client has the status, so a test that counts lines right
+  // after its last call must wait for them.
+  std::vector<RpcLine> RpcLinesOnceThereAre(size_t count, std::chrono::milliseconds timeout) const;
   // The first rpc line (from the start) matching `match`, waiting up to `timeout`.
   std::optional<RpcLine> WaitForRpc(const std::function<bool(const RpcLine&)>& match,
                                     std::chrono::milliseconds timeout);

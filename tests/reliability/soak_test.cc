@@ -136,7 +136,8 @@ TEST(SoakTest, SixtyFourStreamsAndEightClipLoopsLoseNothingAndHoldMemoryFlat) {
   }
   // The server's side: every call it logged ended OK.
   int64_t logged = 0, logged_not_ok = 0;
-  for (const RpcLine& line : server->RpcLines()) {
+  for (const RpcLine& line :
+       server->RpcLinesOnceThereAre(static_cast<size_t>(kClipLoops + kStreams + clip_calls), 10s)) {
     ++logged;
     if (line.status != "OK") ++logged_not_ok;
   }

@@ -30,7 +30,7 @@ add_library(smoothd_client_lib
   ${filter_catalog_data}
 )
 target_include_directories(smoothd_client_lib PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(smoothd_client_lib PUBLIC smoothd_formats smoothd_proto smoothd_version
+target_link_libraries(smoothd_client_lib PUBLIC smoothd_formats smoothd_proto smoothd_wire smoothd_version
   gRPC::grpc++ absl::status absl::statusor absl::strings absl::str_format absl::time absl::span)
 
 add_executable(smoothctl smoothctl_main.cc)

@@ -4,10 +4,13 @@
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "proto/wire_samples.h"
 
 namespace smoothd::client {
 
@@ -84,7 +87,7 @@ absl::StatusOr<std::string> ReadFile(const std::string& path, absl::string_view 
 absl::StatusOr<ClipResult> SmoothClipWith(v1::Smoothd::Stub& stub,
                                           std::unique_ptr<grpc::ClientContext> context,
                                           const v1::ClipHeader& header,
-                                          absl::Span<const double> samples, long long chunk_frames,
+                                          absl::Span<const double> samples, const WireOptions& wire,
                                           const std::function<void(int64_t)>& progress);
 
 }  // namespace
@@ -143,39 +146,55 @@ absl::StatusOr<Connection> ConnectFromFlags(const Args& args) {
 
 absl::StatusOr<ClipResult> SmoothClip(const Connection& connection, const v1::ClipHeader& header,
                                       absl::Span<const double> samples, absl::Duration timeout,
-                                      long long chunk_frames,
+                                      const WireOptions& wire,
                                       const std::function<void(int64_t)>& progress) {
   auto stub = v1::Smoothd::NewStub(connection.channel);
-  return SmoothClipWith(*stub, connection.Context(timeout), header, samples, chunk_frames,
-                        progress);
+  return SmoothClipWith(*stub, connection.Context(timeout), header, samples, wire, progress);
 }
 
 absl::StatusOr<ClipResult> SmoothClip(v1::Smoothd::Stub& stub, const v1::ClipHeader& header,
                                       absl::Span<const double> samples, absl::Duration timeout,
-                                      long long chunk_frames,
+                                      const WireOptions& wire,
                                       const std::function<void(int64_t)>& progress) {
-  return SmoothClipWith(stub, MakeContext(timeout), header, samples, chunk_frames, progress);
+  return SmoothClipWith(stub, MakeContext(timeout), header, samples, wire, progress);
 }
 
 namespace {
 
+// Appends a response's array, in whichever encoding it came, to `out`.
+absl::Status Append(const google::protobuf::RepeatedField<double>& doubles, const std::string& raw,
+                    int encoding, const char* field, std::vector<double>& out) {
+  absl::StatusOr<wire::WireSamples> values = wire::WireSamples::Read(
+      doubles, raw, raw.empty() ? v1::SAMPLE_ENCODING_UNSPECIFIED : encoding,
+      absl::StrCat("SmoothClip response ", field));
+  if (!values.ok()) return absl::DataLossError(values.status().message());
+  out.insert(out.end(), values->values().begin(), values->values().end());
+  return absl::OkStatus();
+}
+
 absl::StatusOr<ClipResult> SmoothClipWith(v1::Smoothd::Stub& stub,
                                           std::unique_ptr<grpc::ClientContext> context,
                                           const v1::ClipHeader& header,
-                                          absl::Span<const double> samples, long long chunk_frames,
+                                          absl::Span<const double> samples, const WireOptions& wire,
                                           const std::function<void(int64_t)>& progress) {
   const size_t width = static_cast<size_t>(std::max(1, header.channels_size()));
   const size_t frames = samples.size() / width;
   auto stream = stub.SmoothClip(context.get());
   v1::SmoothClipRequest request;
   *request.mutable_header() = header;
+  request.mutable_header()->set_response_encoding(wire.encoding);
   bool writing = stream->Write(request);
-  const size_t step = static_cast<size_t>(std::max(1LL, chunk_frames));
+  const int64_t frame_bytes = wire::ValueBytes(wire.encoding) * static_cast<int64_t>(width);
+  const size_t step = static_cast<size_t>(std::max<int64_t>(1, wire.chunk_bytes / frame_bytes));
   for (size_t first = 0; writing && first < frames; first += step) {
     const size_t count = std::min(step, frames - first);
     request.Clear();
-    request.mutable_frames()->mutable_samples()->Add(samples.begin() + first * width,
-                                                     samples.begin() + (first + count) * width);
+    v1::FrameChunk* chunk = request.mutable_frames();
+    if (wire.encoding != v1::SAMPLE_ENCODING_REPEATED_DOUBLE) {
+      chunk->set_raw_encoding(wire.encoding);
+    }
+    wire::WriteSamples(samples.subspan(first * width, count * width), wire.encoding,
+                       {chunk->mutable_samples(), chunk->mutable_raw_samples()});
     writing = stream->Write(request);
     if (progress) progress(static_cast<int64_t>(first + count));
   }
@@ -183,19 +202,29 @@ absl::StatusOr<ClipResult> SmoothClipWith(v1::Smoothd::Stub& stub,
   ClipResult result;
   result.samples.reserve(samples.size());
   v1::SmoothClipResponse response;
+  absl::Status decoded;
   while (stream->Read(&response)) {
     if (response.has_summary()) {
       result.summary = response.summary();
       continue;
     }
     const v1::ClipFrames& chunk = response.frames();
-    result.samples.insert(result.samples.end(), chunk.samples().begin(), chunk.samples().end());
-    result.velocity.insert(result.velocity.end(), chunk.velocity().begin(), chunk.velocity().end());
-    result.acceleration.insert(result.acceleration.end(), chunk.acceleration().begin(),
-                               chunk.acceleration().end());
+    const int encoding = chunk.raw_encoding();
+    if (decoded.ok()) {
+      decoded = Append(chunk.samples(), chunk.raw_samples(), encoding, "samples", result.samples);
+    }
+    if (decoded.ok()) {
+      decoded =
+          Append(chunk.velocity(), chunk.raw_velocity(), encoding, "velocity", result.velocity);
+    }
+    if (decoded.ok()) {
+      decoded = Append(chunk.acceleration(), chunk.raw_acceleration(), encoding, "acceleration",
+                       result.acceleration);
+    }
     if (progress) progress(static_cast<int64_t>(frames + result.samples.size() / width));
   }
   if (absl::Status s = FromGrpc(stream->Finish(), "SmoothClip"); !s.ok()) return s;
+  if (!decoded.ok()) return decoded;
   result.peer = context->peer();
   if (result.samples.size() != samples.size()) {
     return absl::DataLossError(

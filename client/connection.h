@@ -60,17 +60,27 @@ struct ClipResult {
   std::string peer;  // The server that answered ("ipv4:127.0.0.1:50051").
 };
 
-// Sends the header and the frames (frame-major, whole frames) in chunks of `chunk_frames`,
-// and assembles the response. The header's channels define the frame width.
-// `progress`, when given, is told the frames sent and then received, out of 2 x frames.
+// How a clip's samples travel.
+struct WireOptions {
+  // The requests' encoding, and the responses' (raw float64 by default: no per-value
+  // conversion on either side).
+  v1::SampleEncoding encoding = v1::SAMPLE_ENCODING_FLOAT64_LE;
+  // Each request carries about this many bytes of samples (whole frames, at least one), so
+  // that a clip of any width stays under the message limits.
+  int64_t chunk_bytes = int64_t{1} << 20;
+};
+
+// Sends the header and the frames (frame-major, whole frames) in chunks of about
+// `wire.chunk_bytes`, and assembles the response. The header's channels define the frame
+// width. `progress`, when given, is told the frames sent and then received, out of 2 x frames.
 absl::StatusOr<ClipResult> SmoothClip(const Connection& connection, const v1::ClipHeader& header,
                                       absl::Span<const double> samples, absl::Duration timeout,
-                                      long long chunk_frames = 4096,
+                                      const WireOptions& wire = {},
                                       const std::function<void(int64_t)>& progress = nullptr);
 // The same over a bare stub, without a token.
 absl::StatusOr<ClipResult> SmoothClip(v1::Smoothd::Stub& stub, const v1::ClipHeader& header,
                                       absl::Span<const double> samples, absl::Duration timeout,
-                                      long long chunk_frames = 4096,
+                                      const WireOptions& wire = {},
                                       const std::function<void(int64_t)>& progress = nullptr);
 
 }  // namespace smoothd::client

@@ -32,8 +32,8 @@ int Smooth(const Command& cmd) {
 
   Progress progress("smoothing", 2 * clip->frames);
   absl::StatusOr<ClipResult> result =
-      SmoothClip(cmd.connection, MakeClipHeader(*clip, cmd.filter), clip->samples, cmd.timeout,
-                 4096, [&](int64_t done) { progress.Update(done); });
+      SmoothClip(cmd.connection, MakeClipHeader(*clip, cmd.filter), clip->samples, cmd.timeout, {},
+                 [&](int64_t done) { progress.Update(done); });
   progress.Done();
   if (!result.ok()) return cmd.ServerError(result.status());
   MocapClip smoothed = *clip;

@@ -17,6 +17,7 @@
 #include "client/filter_flags.h"
 #include "client/formats/mocap_clip.h"
 #include "client/results_table.h"
+#include "proto/wire_samples.h"
 
 namespace smoothd::client {
 namespace {
@@ -69,8 +70,10 @@ int Stream(const Command& cmd) {
       v1::StreamFrames* f = request.mutable_frames();
       f->set_sequence(static_cast<uint64_t>(r));
       f->set_frame_count(count);
-      f->mutable_samples()->Assign(clip->samples.begin() + first * width,
-                                   clip->samples.begin() + (first + count) * width);
+      f->set_raw_encoding(v1::SAMPLE_ENCODING_FLOAT64_LE);
+      wire::WriteSamples(absl::MakeConstSpan(clip->samples).subspan(first * width, count * width),
+                         v1::SAMPLE_ENCODING_FLOAT64_LE,
+                         {f->mutable_samples(), f->mutable_raw_samples()});
       const int64_t now =
           std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - start).count();
       f->set_timestamp(static_cast<double>(now) * 1e-9);
@@ -102,7 +105,11 @@ int Stream(const Command& cmd) {
     if (f.sequence() < static_cast<uint64_t>(requests)) {
       latency_ms.push_back(1e-6 * static_cast<double>(now - sent_ns[f.sequence()].load()));
     }
-    output.insert(output.end(), f.samples().begin(), f.samples().end());
+    absl::StatusOr<wire::WireSamples> values =
+        wire::WireSamples::Read(f.samples(), f.raw_samples(), f.raw_encoding(),
+                                absl::StrFormat("response %d", latency_ms.size()));
+    if (!values.ok() && problem.empty()) problem = std::string(values.status().message());
+    if (values.ok()) output.insert(output.end(), values->values().begin(), values->values().end());
   }
   writer.join();
   const grpc::Status status = stream->Finish();

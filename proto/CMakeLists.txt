@@ -27,3 +27,10 @@ protobuf_generate(TARGET smoothd_proto LANGUAGE grpc
   GENERATE_EXTENSIONS .grpc.pb.h .grpc.pb.cc
   PLUGIN "protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>"
   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR} PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})
+
+# The contract's sample encodings (SampleEncoding: repeated double, raw float64 or float32
+# little-endian), read and written in one place for the server and the C++ clients.
+add_library(smoothd_wire ${CMAKE_CURRENT_SOURCE_DIR}/wire_samples.cc)
+target_link_libraries(smoothd_wire PUBLIC smoothd_proto absl::status absl::statusor absl::strings
+  absl::span)
+target_include_directories(smoothd_wire PUBLIC ${PROJECT_SOURCE_DIR})

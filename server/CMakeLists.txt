@@ -18,7 +18,7 @@ add_library(smoothd_server_lib
   ${filter_descriptors}
 )
 target_include_directories(smoothd_server_lib PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(smoothd_server_lib PUBLIC smoothd_core smoothd_proto smoothd_version
+target_link_libraries(smoothd_server_lib PUBLIC smoothd_core smoothd_proto smoothd_wire smoothd_version
   gRPC::grpc++ gRPC::grpc++_reflection absl::flat_hash_map absl::function_ref absl::time
   absl::strings)
 

@@ -5,6 +5,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/params/param_table.h"
+#include "proto/wire_samples.h"
 #include "server/filters/proto_params.h"
 #include "server/filters/registry.h"
 #include "smoothd_version.h"
@@ -87,6 +88,8 @@ v1::Capabilities MakeCapabilities(const ServerLimits& limits) {
   l->set_idle_timeout_seconds(limits.idle_timeout == absl::InfiniteDuration()
                                   ? 0.0
                                   : absl::ToDoubleSeconds(limits.idle_timeout));
+  for (v1::SampleEncoding encoding : wire::SupportedEncodings())
+    caps.add_sample_encodings(encoding);
   return caps;
 }
 

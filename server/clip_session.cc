@@ -9,6 +9,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "core/signal/angles.h"
+#include "proto/wire_samples.h"
 #include "server/metrics_proto.h"
 #include "server/offline_filter.h"
 #include "server/status.h"
@@ -89,6 +90,11 @@ absl::Status ClipSession::OnHeader(const v1::ClipHeader& header) {
         absl::StrFormat("header.response_chunk_frames = %d: must be >= 0 (0 = the server chooses)",
                         header.response_chunk_frames()));
   }
+  if (absl::Status s =
+          wire::CheckResponseEncoding(header.response_encoding(), "header.response_encoding");
+      !s.ok()) {
+    return s;
+  }
   if (header.has_review_max_pct_sm1() && !std::isfinite(header.review_max_pct_sm1())) {
     return absl::InvalidArgumentError(absl::StrFormat(
         "header.review_max_pct_sm1 = %g: must be finite", header.review_max_pct_sm1()));
@@ -152,6 +158,7 @@ absl::Status ClipSession::OnHeader(const v1::ClipHeader& header) {
   }
   thresholds_.max_pct_sm1 = header.has_review_max_pct_sm1() ? header.review_max_pct_sm1()
                                                             : ReviewThresholds{}.max_pct_sm1;
+  response_encoding_ = header.response_encoding();
   header_ = header;
   header_.clear_channels();  // Kept in channel_names_ and the plan.
   has_header_ = true;
@@ -161,8 +168,16 @@ absl::Status ClipSession::OnHeader(const v1::ClipHeader& header) {
 absl::Status ClipSession::OnFrames(const v1::FrameChunk& chunk) {
   ++chunks_;
   const int64_t channels = this->channels();
-  const int64_t values = chunk.samples_size();
+  absl::StatusOr<wire::WireSamples> wire =
+      wire::WireSamples::Read(chunk.samples(), chunk.raw_samples(), chunk.raw_encoding(),
+                              absl::StrFormat("frames (chunk %d)", chunks_));
+  if (!wire.ok()) return wire.status();
+  const absl::Span<const double> all = wire->values();
+  const int64_t values = static_cast<int64_t>(all.size());
   if (values == 0) return absl::OkStatus();  // An empty chunk carries nothing.
+  if (response_encoding_ == v1::SAMPLE_ENCODING_UNSPECIFIED) {
+    response_encoding_ = wire->encoding();  // Answered as the first frames came.
+  }
   if (values % channels != 0) {
     return absl::InvalidArgumentError(
         absl::StrFormat("frames (chunk %d): %d samples are not a whole number of %d-channel frames",
@@ -181,7 +196,7 @@ absl::Status ClipSession::OnFrames(const v1::FrameChunk& chunk) {
         "clip",
         chunks_, frames_ + count, channels, limits_.max_clip_samples));
   }
-  const double* samples = chunk.samples().data();
+  const double* samples = all.data();
   for (int64_t i = 0; i < values; ++i) {
     const double v = samples[i];
     if (std::isnan(v)) continue;
@@ -196,7 +211,7 @@ absl::Status ClipSession::OnFrames(const v1::FrameChunk& chunk) {
   }
   std::vector<double> gathered;
   for (auto& group : groups_) {
-    absl::Span<const double> mine = chunk.samples();
+    absl::Span<const double> mine = all;
     if (group->width() != channels) {  // Only this group's columns.
       gathered.resize(static_cast<size_t>(count * group->width()));
       for (int64_t f = 0; f < count; ++f) {
@@ -325,23 +340,30 @@ absl::Status ClipSession::SendFrames(Sender send) {
   const int64_t channels = this->channels();
   const int64_t arrays = 1 + derivatives_;
   const int64_t budget = std::min<int64_t>(int64_t{1} << 20, limits_.max_message_bytes);
-  const int64_t chunk_frames =
-      header_.response_chunk_frames() > 0
-          ? header_.response_chunk_frames()
-          : std::max<int64_t>(1, (budget - kResponseFramingBytes) / (8 * channels * arrays));
+  const int64_t value_bytes = wire::ValueBytes(response_encoding_);
+  const int64_t chunk_frames = header_.response_chunk_frames() > 0
+                                   ? header_.response_chunk_frames()
+                                   : std::max<int64_t>(1, (budget - kResponseFramingBytes) /
+                                                              (value_bytes * channels * arrays));
   const double rate = header_.frame_rate();
   v1::SmoothClipResponse response;
+  v1::ClipFrames* out = response.mutable_frames();
+  if (response_encoding_ != v1::SAMPLE_ENCODING_REPEATED_DOUBLE) {
+    out->set_raw_encoding(response_encoding_);
+  }
+  // Each chunk is gathered here, frame-major, then written in the response's encoding.
+  std::vector<double> samples;
+  std::vector<double> derivatives[2];
+  const wire::SampleFields derivative_fields[2] = {
+      {out->mutable_velocity(), out->mutable_raw_velocity()},
+      {out->mutable_acceleration(), out->mutable_raw_acceleration()}};
   for (int64_t first = 0; first < frames_; first += chunk_frames) {
     const int64_t count = std::min(chunk_frames, frames_ - first);
-    v1::ClipFrames* out = response.mutable_frames();
     out->set_first_frame(first);
     out->set_frame_count(count);
-    auto* samples = out->mutable_samples();
-    samples->Resize(static_cast<int>(count * channels), 0.0);
-    google::protobuf::RepeatedField<double>* derivative_out[2] = {out->mutable_velocity(),
-                                                                  out->mutable_acceleration()};
+    samples.assign(static_cast<size_t>(count * channels), 0.0);
     for (int d = 0; d < derivatives_; ++d) {
-      derivative_out[d]->Resize(static_cast<int>(count * channels), NAN);
+      derivatives[d].assign(static_cast<size_t>(count * channels), NAN);
     }
     for (auto& group : groups_) {
       const int64_t width = group->width();
@@ -350,13 +372,13 @@ absl::Status ClipSession::SendFrames(Sender send) {
       const FrameMatrix rows = result.Rows(first, count, rate);
       for (int d = 1; d <= group->filter().derivatives(group->plan.filter); ++d) {
         const FrameMatrix dr = result.Rows(first, count, rate, d);
-        double* dst = derivative_out[d - 1]->mutable_data();
+        double* dst = derivatives[d - 1].data();
         for (int64_t f = 0; f < count; ++f) {
           for (int64_t k = 0; k < width; ++k) dst[f * channels + columns[k]] = dr(f, k);
         }
       }
       const bool wrapped = group->wrapped.size() > 0;
-      double* dst = samples->mutable_data();
+      double* dst = samples.data();
       // The accumulator's rotation columns, wrapped back from their turn logs.
       if (group->accumulator != nullptr) {
         for (size_t r = 0; r < group->rotations.size(); ++r) {
@@ -386,6 +408,11 @@ absl::Status ClipSession::SendFrames(Sender send) {
           if (std::isnan(before) && std::isnan(after)) MarkUnfilled(*group, k, first + f);
         }
       }
+    }
+    wire::WriteSamples(samples, response_encoding_,
+                       {out->mutable_samples(), out->mutable_raw_samples()});
+    for (int d = 0; d < derivatives_; ++d) {
+      wire::WriteSamples(derivatives[d], response_encoding_, derivative_fields[d]);
     }
     if (!send(response)) return absl::CancelledError("client went away while frames were sent");
   }

@@ -65,6 +65,8 @@ class ClipSession {
   int64_t chunks_ = 0;
   int derivatives_ = 0;  // The most any group asked for.
   ReviewThresholds thresholds_;
+  // How the frames go back: the header's response_encoding, else the first chunk's.
+  v1::SampleEncoding response_encoding_ = v1::SAMPLE_ENCODING_UNSPECIFIED;
 };
 
 }  // namespace smoothd::server

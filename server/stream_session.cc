@@ -7,6 +7,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "proto/wire_samples.h"
 #include "server/metrics_proto.h"
 #include "server/status.h"
 #include "server/stream_state.h"
@@ -47,6 +48,11 @@ absl::Status StreamSession::OnConfig(const v1::StreamConfig& config) {
     return absl::InvalidArgumentError(
         absl::StrFormat("config.frame_rate = %g: must be a finite number >= 0 (0 = not known)",
                         config.frame_rate()));
+  }
+  if (absl::Status s =
+          wire::CheckResponseEncoding(config.response_encoding(), "config.response_encoding");
+      !s.ok()) {
+    return s;
   }
   if (config.has_review_max_pct_sm1() && !std::isfinite(config.review_max_pct_sm1())) {
     return absl::InvalidArgumentError(absl::StrFormat(
@@ -90,6 +96,7 @@ absl::Status StreamSession::OnConfig(const v1::StreamConfig& config) {
     angles_.push_back(unwrap ? std::optional<AngleUnwrapper>(AngleUnwrapper()) : std::nullopt);
   }
   frame_rate_ = config.frame_rate();
+  response_encoding_ = config.response_encoding();
   metrics_.resize(channels);
   thresholds_.max_pct_sm1 = config.has_review_max_pct_sm1() ? config.review_max_pct_sm1()
                                                             : ReviewThresholds{}.max_pct_sm1;
@@ -174,7 +181,12 @@ absl::Status StreamSession::Resume(const std::string& token) {
 
 absl::Status StreamSession::OnFrames(const v1::StreamFrames& frames, v1::StreamFrames& out) {
   const int64_t channels = this->channels();
-  const int64_t values = frames.samples_size();
+  absl::StatusOr<wire::WireSamples> wire =
+      wire::WireSamples::Read(frames.samples(), frames.raw_samples(), frames.raw_encoding(),
+                              absl::StrFormat("frames (sequence %d)", frames.sequence()));
+  if (!wire.ok()) return wire.status();
+  const absl::Span<const double> in = wire->values();
+  const int64_t values = static_cast<int64_t>(in.size());
   if (values == 0 || values % channels != 0) {
     return absl::InvalidArgumentError(absl::StrFormat(
         "frames (sequence %d): %d samples are not one or more whole %d-channel frames",
@@ -186,7 +198,6 @@ absl::Status StreamSession::OnFrames(const v1::StreamFrames& frames, v1::StreamF
         "frames (sequence %d): frame_count = %d but the samples make %d frames of %d channels",
         frames.sequence(), frames.frame_count(), count, channels));
   }
-  const double* in = frames.samples().data();
   for (int64_t i = 0; i < values; ++i) {
     if (std::isinf(in[i])) {
       return absl::InvalidArgumentError(absl::StrFormat(
@@ -200,8 +211,8 @@ absl::Status StreamSession::OnFrames(const v1::StreamFrames& frames, v1::StreamF
   out.set_sequence(frames.sequence());
   out.set_timestamp(frames.timestamp());
   out.set_frame_count(count);
-  out.mutable_samples()->Resize(static_cast<int>(values), 0.0);
-  double* dst = out.mutable_samples()->mutable_data();
+  output_.resize(static_cast<size_t>(values));
+  double* dst = output_.data();
   for (int64_t i = 0; i < values; ++i) {
     const size_t c = static_cast<size_t>(i % channels);
     std::optional<AngleUnwrapper>& angles = angles_[c];
@@ -211,6 +222,14 @@ absl::Status StreamSession::OnFrames(const v1::StreamFrames& frames, v1::StreamF
     metrics_[c].Add(x, y);  // A rotation's metrics are of the unwrapped signals.
     gaps_[c].Add(frames_ + i / channels, std::isnan(in[i]), !std::isnan(y));
     dst[i] = angles.has_value() ? angles->Rewrap(y) : y;
+  }
+  const v1::SampleEncoding encoding =
+      response_encoding_ != v1::SAMPLE_ENCODING_UNSPECIFIED ? response_encoding_ : wire->encoding();
+  wire::WriteSamples(output_, encoding, {out.mutable_samples(), out.mutable_raw_samples()});
+  if (encoding == v1::SAMPLE_ENCODING_REPEATED_DOUBLE) {
+    out.clear_raw_encoding();
+  } else {
+    out.set_raw_encoding(encoding);
   }
   const int64_t before = frames_;
   frames_ += count;

@@ -28,6 +28,7 @@ uint64_t ConfigFingerprint(const v1::StreamConfig& config) {
   v1::StreamConfig plain = config;
   plain.clear_resume_every();
   plain.clear_resume_token();
+  plain.clear_response_encoding();  // How the frames travel is not the stream's state.
   std::string bytes;
   {
     google::protobuf::io::StringOutputStream out(&bytes);

@@ -145,6 +145,30 @@ class SmoothTest(CliTestCase):
         kinds = [r["filter"] for r in json.loads(result.stdout)["results"]]
         self.assertEqual(kinds, ["bspline"] * 3)
 
+    def test_a_wide_clip_goes_through_in_requests_sized_in_bytes(self):
+        # 5,000 frames x 600 channels (200 markers): 24 MB of samples, which once went as one
+        # 4096-frame request of 19.7 MB, over the server's message limit. Chunked by bytes
+        # (about 1 MiB a request, client/connection.h), any width within the server's limits
+        # goes through; the values are scipy's make_lsq_spline on every channel.
+        rng = np.random.default_rng(11)
+        t = np.arange(5000) / RATE
+        phases = rng.uniform(0, 2 * np.pi, 600)
+        data = np.sin(2 * np.pi * 0.5 * t[:, None] + phases) + 0.01 * rng.standard_normal(
+            (5000, 600))
+        names = ["m%d.%s" % (i // 3, "XYZ"[i % 3]) for i in range(600)]
+        csv_in = tmp("smooth", "wide.csv")
+        values = ref.write_csv(csv_in, names, data, rate=RATE, decimals=6)
+        out = tmp("smooth", "wide.out.csv")
+        server = harness.Smoothd(ctx.ARGS.smoothd, "--max_channels=600")
+        try:
+            result = smoothctl("smooth", csv_in, out, "--control-points", "60",
+                               server=server.address)
+            self.assertExit(result, 0)
+        finally:
+            server.stop()
+        spline, tt = ref.lsq_spline(values, 60, RATE)
+        self.assertClose(ref.Csv(out).values, spline(tt), 1e-9, "600 channels vs scipy")
+
     def test_output_format_follows_the_output_extension(self):
         out, _ = self.smooth("as.csv", "--control-points", "100")  # AMC in, CSV out.
         csv = ref.Csv(out)

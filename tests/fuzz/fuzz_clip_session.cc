@@ -9,10 +9,12 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <utility>
 
 #include "absl/status/status.h"
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "proto/wire_samples.h"
 #include "server/clip_session.h"
 #include "server/limits.h"
 #include "smoothd/v1/smoothd.pb.h"
@@ -49,12 +51,21 @@ void Run(const uint8_t* data, size_t size) {
       SMOOTHD_FUZZ_CHECK(f.first_frame() == next_frame,
                          absl::StrCat(f.first_frame(), " != ", next_frame));
       SMOOTHD_FUZZ_CHECK(f.frame_count() > 0, absl::StrCat(f.frame_count()));
-      SMOOTHD_FUZZ_CHECK(
-          f.samples_size() == f.frame_count() * channels,
-          absl::StrCat(f.samples_size(), " samples, ", f.frame_count(), " x ", channels));
-      SMOOTHD_FUZZ_CHECK(f.velocity_size() == 0 || f.velocity_size() == f.samples_size(), "");
-      SMOOTHD_FUZZ_CHECK(f.acceleration_size() == 0 || f.acceleration_size() == f.samples_size(),
-                         "");
+      // Each array in one encoding, readable back (raw or repeated, as the client asked).
+      const auto samples = wire::WireSamples::Read(
+          f.samples(), f.raw_samples(), f.raw_samples().empty() ? 0 : f.raw_encoding(), "samples");
+      SMOOTHD_FUZZ_CHECK(samples.ok(), samples.status().ToString());
+      const int64_t values = static_cast<int64_t>(samples->values().size());
+      SMOOTHD_FUZZ_CHECK(values == f.frame_count() * channels,
+                         absl::StrCat(values, " samples, ", f.frame_count(), " x ", channels));
+      for (const auto& [doubles, raw] : {std::pair{&f.velocity(), &f.raw_velocity()},
+                                         std::pair{&f.acceleration(), &f.raw_acceleration()}}) {
+        const auto d = wire::WireSamples::Read(*doubles, *raw, raw->empty() ? 0 : f.raw_encoding(),
+                                               "derivative");
+        SMOOTHD_FUZZ_CHECK(d.ok(), d.status().ToString());
+        SMOOTHD_FUZZ_CHECK(
+            d->values().empty() || static_cast<int64_t>(d->values().size()) == values, "");
+      }
       next_frame += f.frame_count();
     } else {
       SMOOTHD_FUZZ_CHECK(response.has_summary(), "a response is frames or the summary");

@@ -10,6 +10,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/strings/str_cat.h"
+#include "proto/wire_samples.h"
 #include "server/limits.h"
 #include "server/stream_session.h"
 #include "smoothd/v1/smoothd.pb.h"
@@ -48,9 +49,16 @@ void Run(const uint8_t* data, size_t size) {
                            (in.timestamp() != in.timestamp() && out.timestamp() != out.timestamp()),
                        "timestamp echoed");
     SMOOTHD_FUZZ_CHECK(out.frame_count() >= 1, absl::StrCat(out.frame_count()));
-    SMOOTHD_FUZZ_CHECK(out.samples_size() == in.samples_size(),
-                       absl::StrCat(out.samples_size(), " != ", in.samples_size()));
-    SMOOTHD_FUZZ_CHECK(out.samples_size() == out.frame_count() * session.channels(), "");
+    const auto in_values =
+        wire::WireSamples::Read(in.samples(), in.raw_samples(), in.raw_encoding(), "in");
+    const auto out_values =
+        wire::WireSamples::Read(out.samples(), out.raw_samples(),
+                                out.raw_samples().empty() ? 0 : out.raw_encoding(), "out");
+    SMOOTHD_FUZZ_CHECK(in_values.ok() && out_values.ok(), "answered frames read back");
+    const size_t count = out_values->values().size();
+    SMOOTHD_FUZZ_CHECK(count == in_values->values().size(),
+                       absl::StrCat(count, " != ", in_values->values().size()));
+    SMOOTHD_FUZZ_CHECK(static_cast<int64_t>(count) == out.frame_count() * session.channels(), "");
     ++requests;
     frames += out.frame_count();
   }

@@ -12,6 +12,7 @@ interpreter, as the tests use):
 import math
 import os
 import random
+import struct
 import subprocess
 import sys
 import tempfile
@@ -59,19 +60,34 @@ def sine(frames, channels, missing=()):
     return out
 
 
+def frame_chunk(pb, samples, wire):
+    """A FrameChunk of `samples`: repeated doubles (wire None), raw "f64" / "f32" bytes, or
+    "mixed" (both fields set: the server must refuse it)."""
+    if wire is None:
+        return pb.FrameChunk(samples=samples)
+    if wire == "mixed":
+        return pb.FrameChunk(samples=samples, raw_samples=struct.pack("<%dd" % len(samples),
+                             *samples), raw_encoding=pb.SAMPLE_ENCODING_FLOAT64_LE)
+    fmt, encoding = {"f64": ("d", pb.SAMPLE_ENCODING_FLOAT64_LE),
+                     "f32": ("f", pb.SAMPLE_ENCODING_FLOAT32_LE)}[wire]
+    return pb.FrameChunk(raw_samples=struct.pack("<%d%s" % (len(samples), fmt), *samples),
+                         raw_encoding=encoding)
+
+
 def clip_seeds(pb):
     P, R, D = pb.CHANNEL_KIND_POSITION, pb.CHANNEL_KIND_ROTATION_DEGREES, pb.CHANNEL_KIND_OTHER
     chans = [pb.Channel(name="root.TX", kind=P), pb.Channel(name="root.RZ", kind=R),
              pb.Channel(name="lfemur.rx", kind=R)]
 
-    def clip(filt, frames=40, declared=True, chunk=16, overrides=(), missing=(), **header):
+    def clip(filt, frames=40, declared=True, chunk=16, overrides=(), missing=(), wire=None,
+             **header):
         samples = sine(frames, len(chans), missing)
         reqs = [pb.SmoothClipRequest(header=pb.ClipHeader(
             channels=chans, frame_rate=120, frame_count=frames if declared else 0, filter=filt,
             overrides=list(overrides), **header))]
         step = chunk * len(chans)
         for k in range(0, len(samples), step):
-            reqs.append(pb.SmoothClipRequest(frames=pb.FrameChunk(samples=samples[k:k + step])))
+            reqs.append(pb.SmoothClipRequest(frames=frame_chunk(pb, samples[k:k + step], wire)))
         return reqs
 
     bspline = pb.FilterSpec(bspline=pb.BSpline(control_points=8, derivatives=2))
@@ -107,6 +123,14 @@ def clip_seeds(pb):
         "one_euro_and_rts": clip(pb.FilterSpec(one_euro=pb.OneEuro(beta=0.5)), overrides=[
             pb.ChannelOverride(kind=R, filter=pb.FilterSpec(
                 constant_velocity=pb.ConstantVelocityKalman()))]),
+        # Raw samples on the wire, answered in another encoding, and the two mixed in one chunk.
+        "raw_f64_bspline": clip(bspline, wire="f64"),
+        "raw_f32_answered_f64": clip(pb.FilterSpec(kalman=pb.Kalman()), wire="f32",
+                                     response_encoding=pb.SAMPLE_ENCODING_FLOAT64_LE),
+        "raw_f64_answered_doubles": clip(pb.FilterSpec(none=pb.NoFilter()), wire="f64",
+                                         response_encoding=pb.SAMPLE_ENCODING_REPEATED_DOUBLE,
+                                         missing={(f, 1) for f in range(3, 7)}),
+        "raw_mixed": clip(pb.FilterSpec(none=pb.NoFilter()), wire="mixed"),
         "raw_rotations_forward_cv": clip(pb.FilterSpec(constant_velocity=pb.ConstantVelocityKalman(
             forward_only=True)), raw_rotations=True),
     }
@@ -121,14 +145,18 @@ def stream_seeds(pb):
     chans = [pb.Channel(name="Hips.Xposition", kind=pb.CHANNEL_KIND_POSITION),
              pb.Channel(name="Hips.Zrotation", kind=pb.CHANNEL_KIND_ROTATION_DEGREES)]
 
-    def stream(filt, frames=20, per_request=1, overrides=(), missing=()):
+    def stream(filt, frames=20, per_request=1, overrides=(), missing=(), wire=None,
+               response_encoding=0):
         samples = sine(frames, len(chans), missing)
         reqs = [pb.StreamFilterRequest(config=pb.StreamConfig(
-            channels=chans, frame_rate=120, filter=filt, overrides=list(overrides)))]
+            channels=chans, frame_rate=120, filter=filt, overrides=list(overrides),
+            response_encoding=response_encoding))]
         step = per_request * len(chans)
         for seq, k in enumerate(range(0, len(samples), step)):
+            chunk = frame_chunk(pb, samples[k:k + step], wire)
             reqs.append(pb.StreamFilterRequest(frames=pb.StreamFrames(
-                sequence=seq, timestamp=seq / 120, samples=samples[k:k + step])))
+                sequence=seq, timestamp=seq / 120, samples=chunk.samples,
+                raw_samples=chunk.raw_samples, raw_encoding=chunk.raw_encoding)))
         return reqs
 
     seeds = {
@@ -144,6 +172,9 @@ def stream_seeds(pb):
             overrides=[pb.ChannelOverride(channels=["Hips.Zrotation"], filter=pb.FilterSpec(
                 constant_velocity=pb.ConstantVelocityKalman(process_noise=10)))],
             missing={(5, 1), (6, 1), (7, 0)}),
+        "kalman_raw_f32": stream(pb.FilterSpec(kalman=pb.Kalman()), per_request=2, wire="f32"),
+        "none_raw_f64_answered_f32": stream(pb.FilterSpec(none=pb.NoFilter()), wire="f64",
+                                            response_encoding=pb.SAMPLE_ENCODING_FLOAT32_LE),
     }
     for name, reqs in seeds.items():
         write("fuzz_stream_session", name, delimited(reqs))

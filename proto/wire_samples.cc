@@ -44,7 +44,7 @@ absl::Status CheckResponseEncoding(int encoding, absl::string_view field) {
 
 absl::StatusOr<WireSamples> WireSamples::Read(
     const google::protobuf::RepeatedField<double>& doubles, const std::string& raw,
-    int raw_encoding, absl::string_view message) {
+    int raw_encoding, absl::string_view message, std::vector<double>* scratch) {
   WireSamples samples;
   const bool raw_encoding_set = raw_encoding != v1::SAMPLE_ENCODING_UNSPECIFIED;
   if (raw.empty() && !raw_encoding_set) {
@@ -75,20 +75,21 @@ absl::StatusOr<WireSamples> WireSamples::Read(
                         message, bytes, size, EncodingName(encoding)));
   }
   samples.encoding_ = encoding;
-  samples.decoded_.resize(static_cast<size_t>(bytes / size));
+  std::vector<double>& decoded = scratch != nullptr ? *scratch : samples.decoded_;
+  decoded.resize(static_cast<size_t>(bytes / size));
   if (encoding == v1::SAMPLE_ENCODING_FLOAT64_LE) {
     // memcpy, not a cast: the string's bytes need not be aligned for doubles.
-    std::memcpy(samples.decoded_.data(), raw.data(), raw.size());
+    std::memcpy(decoded.data(), raw.data(), raw.size());
   } else {
     const char* in = raw.data();
-    for (double& v : samples.decoded_) {
+    for (double& v : decoded) {
       float f;
       std::memcpy(&f, in, sizeof f);
       in += sizeof f;
       v = f;
     }
   }
-  samples.values_ = samples.decoded_;
+  samples.values_ = decoded;
   return samples;
 }
 

@@ -30,10 +30,13 @@ class WireSamples {
  public:
   // From `doubles` or `raw` in `raw_encoding`, never both. `message` names the message in
   // errors ("frames (chunk 3)"). +-Inf is left to the caller, whose message names the frame
-  // and the channel.
+  // and the channel. Raw bytes are decoded into `scratch` when given (a caller reading many
+  // messages reuses one buffer, and its pages), else into the WireSamples itself; the values
+  // then live as long as the buffer.
   static absl::StatusOr<WireSamples> Read(const google::protobuf::RepeatedField<double>& doubles,
                                           const std::string& raw, int raw_encoding,
-                                          absl::string_view message);
+                                          absl::string_view message,
+                                          std::vector<double>* scratch = nullptr);
 
   // REPEATED_DOUBLE, FLOAT64_LE or FLOAT32_LE; UNSPECIFIED for a message without samples.
   v1::SampleEncoding encoding() const { return encoding_; }
@@ -41,7 +44,7 @@ class WireSamples {
 
  private:
   v1::SampleEncoding encoding_ = v1::SAMPLE_ENCODING_UNSPECIFIED;
-  absl::Span<const double> values_;  // The repeated field's own, or decoded_.
+  absl::Span<const double> values_;  // The repeated field's own, the scratch's or decoded_.
   std::vector<double> decoded_;
 };
 

@@ -39,7 +39,9 @@ struct ClipSession::Group {
   std::vector<bool> is_rotation;            // Per column: listed in `rotations`.
   std::vector<MetricsAccumulator> metrics;  // Per channel of the group.
   std::optional<OfflineResult> result;      // After smoothing.
-  FrameMatrix wrapped;  // With rotations: the whole output, wrapped back (what is sent).
+  // With rotations, when the filter gives a curve: the whole output, evaluated and wrapped
+  // back (what is sent). A filter that gives frames has its output wrapped back in place.
+  FrameMatrix wrapped;
 };
 
 ClipSession::ClipSession(const ServerLimits& limits) : limits_(limits) {}
@@ -170,7 +172,7 @@ absl::Status ClipSession::OnFrames(const v1::FrameChunk& chunk) {
   const int64_t channels = this->channels();
   absl::StatusOr<wire::WireSamples> wire =
       wire::WireSamples::Read(chunk.samples(), chunk.raw_samples(), chunk.raw_encoding(),
-                              absl::StrFormat("frames (chunk %d)", chunks_));
+                              absl::StrFormat("frames (chunk %d)", chunks_), &decoded_);
   if (!wire.ok()) return wire.status();
   const absl::Span<const double> all = wire->values();
   const int64_t values = static_cast<int64_t>(all.size());
@@ -240,6 +242,9 @@ absl::Status ClipSession::OnFrames(const v1::FrameChunk& chunk) {
         group->metrics[i % group->metrics.size()].AddBefore(mine[i]);
       }
     } else {
+      if (group->input.empty() && header_.frame_count() > 0) {  // Grown once, not doubled.
+        group->input.reserve(static_cast<size_t>(header_.frame_count() * group->width()));
+      }
       group->input.insert(group->input.end(), mine.begin(), mine.end());
     }
   }
@@ -273,16 +278,31 @@ absl::Status ClipSession::Smooth(Group& group) {
   std::vector<double> raw;
   if (!group.rotations.empty()) {
     raw = group.input;
-    for (int64_t k : group.rotations) UnwrapDegrees(group.input.data() + k, frames_, width);
+    UnwrapDegreesColumns(group.input.data(), frames_, width, group.rotations);
   }
   absl::StatusOr<OfflineResult> result =
       RunOffline(group.plan.filter, ClipView{group.input, frames_, width, rate}, prefix);
   if (!result.ok()) return result.status();
   group.result.emplace(*std::move(result));
   if (!group.rotations.empty()) {
-    group.wrapped = group.result->Rows(0, frames_, rate);
+    // The output wrapped back where it is, when the filter gave frames; a curve is evaluated
+    // whole first.
+    FrameMatrix* out = &group.result->output;
+    if (out->size() == 0) {
+      group.wrapped = group.result->Rows(0, frames_, rate);
+      out = &group.wrapped;
+    }
+    // The rotation channels' metrics are of the unwrapped signals: taken before the wrap.
+    for (int64_t f = 0; f < frames_; ++f) {
+      const double* before = group.input.data() + f * width;
+      for (int64_t k : group.rotations) {
+        const double after = (*out)(f, k);
+        group.metrics[static_cast<size_t>(k)].Add(before[k], after);
+        if (std::isnan(before[k]) && std::isnan(after)) MarkUnfilled(group, k, f);
+      }
+    }
+    RewrapDegreesColumns(raw.data(), out->data(), frames_, width, group.rotations);
     for (int64_t k : group.rotations) {
-      RewrapDegrees(raw.data() + k, group.wrapped.data() + k, frames_, width);
       group.result->reports[static_cast<size_t>(k)].set_unwrapped(true);
     }
   }
@@ -369,7 +389,15 @@ absl::Status ClipSession::SendFrames(Sender send) {
       const int64_t width = group->width();
       const std::vector<int64_t>& columns = group->plan.channels;
       const OfflineResult& result = *group->result;
-      const FrameMatrix rows = result.Rows(first, count, rate);
+      // A buffered group's whole output when there is one (the filter's frames, or a curve
+      // evaluated whole to wrap its rotations back), else this chunk's rows of the curve.
+      const FrameMatrix* whole = group->accumulator != nullptr ? nullptr
+                                 : result.output.size() > 0    ? &result.output
+                                 : group->wrapped.size() > 0   ? &group->wrapped
+                                                               : nullptr;
+      const FrameMatrix rows = whole == nullptr ? result.Rows(first, count, rate) : FrameMatrix();
+      const int64_t row0 = whole == nullptr ? 0 : first;
+      const FrameMatrix& values = whole == nullptr ? rows : *whole;
       for (int d = 1; d <= group->filter().derivatives(group->plan.filter); ++d) {
         const FrameMatrix dr = result.Rows(first, count, rate, d);
         double* dst = derivatives[d - 1].data();
@@ -377,7 +405,6 @@ absl::Status ClipSession::SendFrames(Sender send) {
           for (int64_t k = 0; k < width; ++k) dst[f * channels + columns[k]] = dr(f, k);
         }
       }
-      const bool wrapped = group->wrapped.size() > 0;
       double* dst = samples.data();
       // The accumulator's rotation columns, wrapped back from their turn logs.
       if (group->accumulator != nullptr) {
@@ -386,23 +413,24 @@ absl::Status ClipSession::SendFrames(Sender send) {
           const TurnLog& turns = group->turn_logs[r];
           for (int64_t f = 0; f < count; ++f) {
             dst[f * channels + columns[static_cast<size_t>(k)]] =
-                turns.Rewrap(first + f, rows(f, k));
+                turns.Rewrap(first + f, values(row0 + f, k));
           }
         }
       }
       for (int64_t f = 0; f < count; ++f) {
+        const double* out = values.data() + (row0 + f) * width;
+        double* frame = dst + f * channels;
         for (int64_t k = 0; k < width; ++k) {
-          const double after = rows(f, k);
+          const double after = out[k];
+          const bool rotation = group->is_rotation[static_cast<size_t>(k)];
           MetricsAccumulator& metrics = group->metrics[static_cast<size_t>(k)];
           if (group->accumulator != nullptr) {  // Rotation columns: written above.
-            if (!group->is_rotation[static_cast<size_t>(k)]) {
-              dst[f * channels + columns[static_cast<size_t>(k)]] = after;
-            }
+            if (!rotation) frame[columns[static_cast<size_t>(k)]] = after;
             metrics.AddAfter(after);
             continue;
           }
-          dst[f * channels + columns[static_cast<size_t>(k)]] =
-              wrapped ? group->wrapped(first + f, k) : after;
+          frame[columns[static_cast<size_t>(k)]] = after;
+          if (rotation) continue;  // Wrapped back, its metrics taken before (Smooth).
           const double before = group->input[static_cast<size_t>((first + f) * width + k)];
           metrics.Add(before, after);
           if (std::isnan(before) && std::isnan(after)) MarkUnfilled(*group, k, first + f);

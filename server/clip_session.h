@@ -67,6 +67,7 @@ class ClipSession {
   ReviewThresholds thresholds_;
   // How the frames go back: the header's response_encoding, else the first chunk's.
   v1::SampleEncoding response_encoding_ = v1::SAMPLE_ENCODING_UNSPECIFIED;
+  std::vector<double> decoded_;  // A raw chunk's samples, decoded; reused chunk after chunk.
 };
 
 }  // namespace smoothd::server

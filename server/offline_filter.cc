@@ -12,12 +12,10 @@ namespace {
 
 void CompleteReports(const ResolvedFilter& filter, const ClipView* clip, OfflineResult& result) {
   const std::string gap_fill(FilterOf(filter).gap_fill(filter));
-  for (size_t c = 0; c < result.reports.size(); ++c) {
-    v1::ChannelResult& r = result.reports[c];
-    r.set_gap_fill(gap_fill);
-    if (result.gaps_listed || clip == nullptr) continue;
-    AddGaps(FindGaps(*clip, static_cast<int64_t>(c)), r);
-  }
+  for (v1::ChannelResult& r : result.reports) r.set_gap_fill(gap_fill);
+  if (result.gaps_listed || clip == nullptr) return;
+  const std::vector<std::vector<Gap>> gaps = FindGaps(*clip);
+  for (size_t c = 0; c < result.reports.size(); ++c) AddGaps(gaps[c], result.reports[c]);
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iterator>
+#include <vector>
 
 #include "absl/strings/str_format.h"
 
@@ -37,7 +38,10 @@ Convention ConventionOf(double minimum, double maximum) {
 // The value congruent to y (mod 360) nearest to the raw reference, in the convention.
 double Rewrapped(double y, double reference, Convention convention) {
   if (std::isnan(y)) return y;
-  double v = Shifted(y, -std::round((y - reference) / kPeriod));
+  // Within half a turn of the reference, round() gives 0 (|d| < 180 makes |d / 360| < 0.5
+  // after rounding too): the common case, without the division and the call.
+  const double d = y - reference;
+  double v = std::abs(d) < kHalf ? y : Shifted(y, -std::round(d / kPeriod));
   switch (convention) {
     case Convention::kSigned:
       if (v < -kHalf || v > kHalf) v -= kPeriod * std::ceil((v - kHalf) / kPeriod);
@@ -54,35 +58,67 @@ double Rewrapped(double y, double reference, Convention convention) {
 }  // namespace
 
 void UnwrapDegrees(double* samples, int64_t frames, int64_t stride) {
-  bool started = false;
-  double previous = 0.0, turns = 0.0;
-  for (int64_t f = 0; f < frames; ++f) {
-    double& x = samples[f * stride];
-    if (std::isnan(x)) continue;
-    if (started) turns += StepTurns(x - previous);
-    started = true;
-    previous = x;
-    x = Shifted(x, turns);
-  }
+  const int64_t column = 0;
+  UnwrapDegreesColumns(samples, frames, stride, absl::MakeConstSpan(&column, 1));
 }
 
 void RewrapDegrees(const double* raw_input, double* smoothed, int64_t frames, int64_t stride) {
-  double minimum = INFINITY, maximum = -INFINITY, first = NAN;
+  const int64_t column = 0;
+  RewrapDegreesColumns(raw_input, smoothed, frames, stride, absl::MakeConstSpan(&column, 1));
+}
+
+void UnwrapDegreesColumns(double* samples, int64_t frames, int64_t stride,
+                          absl::Span<const int64_t> columns) {
+  struct Column {
+    bool started = false;
+    double previous = 0.0, turns = 0.0;
+  };
+  std::vector<Column> state(columns.size());
   for (int64_t f = 0; f < frames; ++f) {
-    const double x = raw_input[f * stride];
-    if (std::isnan(x)) continue;
-    if (std::isnan(first)) first = x;
-    minimum = std::min(minimum, x);
-    maximum = std::max(maximum, x);
+    double* frame = samples + f * stride;
+    for (size_t k = 0; k < columns.size(); ++k) {
+      double& x = frame[columns[k]];
+      if (std::isnan(x)) continue;
+      Column& c = state[k];
+      if (c.started) c.turns += StepTurns(x - c.previous);
+      c.started = true;
+      c.previous = x;
+      x = Shifted(x, c.turns);
+    }
   }
-  if (std::isnan(first)) return;  // No valid raw input: nothing to refer to.
-  const Convention convention = ConventionOf(minimum, maximum);
-  double reference = first;
+}
+
+void RewrapDegreesColumns(const double* raw_input, double* smoothed, int64_t frames, int64_t stride,
+                          absl::Span<const int64_t> columns) {
+  struct Column {
+    double minimum = INFINITY, maximum = -INFINITY, reference = NAN;
+    Convention convention = Convention::kNone;
+  };
+  std::vector<Column> state(columns.size());
+  // The range of each channel's valid raw inputs, and its first one.
   for (int64_t f = 0; f < frames; ++f) {
-    const double x = raw_input[f * stride];
-    if (!std::isnan(x)) reference = x;
-    double& y = smoothed[f * stride];
-    y = Rewrapped(y, reference, convention);
+    const double* frame = raw_input + f * stride;
+    for (size_t k = 0; k < columns.size(); ++k) {
+      const double x = frame[columns[k]];
+      if (std::isnan(x)) continue;
+      Column& c = state[k];
+      if (std::isnan(c.reference)) c.reference = x;
+      c.minimum = std::min(c.minimum, x);
+      c.maximum = std::max(c.maximum, x);
+    }
+  }
+  for (Column& c : state) c.convention = ConventionOf(c.minimum, c.maximum);
+  for (int64_t f = 0; f < frames; ++f) {
+    const double* raw = raw_input + f * stride;
+    double* out = smoothed + f * stride;
+    for (size_t k = 0; k < columns.size(); ++k) {
+      Column& c = state[k];
+      if (std::isnan(c.reference)) continue;  // No valid raw input: nothing to refer to.
+      const double x = raw[columns[k]];
+      if (!std::isnan(x)) c.reference = x;
+      double& y = out[columns[k]];
+      y = Rewrapped(y, c.reference, c.convention);
+    }
   }
 }
 

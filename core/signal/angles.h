@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "absl/status/status.h"
+#include "absl/types/span.h"
 
 namespace smoothd {
 
@@ -40,6 +41,15 @@ void UnwrapDegrees(double* samples, int64_t frames, int64_t stride);
 // Back to the raw input's convention (see above), in place on `smoothed`; `raw_input` is the
 // channel before UnwrapDegrees, with the same layout.
 void RewrapDegrees(const double* raw_input, double* smoothed, int64_t frames, int64_t stride);
+
+// The same for several channels of a frame-major clip at once: `columns` of frames `stride`
+// values wide, each exactly as above. They go in frame order, every column's state kept
+// beside the others: one column at a time would stride through the whole clip once per
+// column, a cache miss a sample.
+void UnwrapDegreesColumns(double* samples, int64_t frames, int64_t stride,
+                          absl::Span<const int64_t> columns);
+void RewrapDegreesColumns(const double* raw_input, double* smoothed, int64_t frames, int64_t stride,
+                          absl::Span<const int64_t> columns);
 
 // The same, causally, one sample at a time: Unwrap is sample for sample UnwrapDegrees; Rewrap
 // is RewrapDegrees with the convention decided by the raw inputs seen so far, so the two

@@ -18,8 +18,21 @@ std::vector<Gap> FindGaps(const ClipView& clip, int64_t channel) {
 }
 
 std::vector<std::vector<Gap>> FindGaps(const ClipView& clip) {
+  // In frame order, every channel's runs side by side: a channel at a time would stride through
+  // the whole clip once per channel.
   std::vector<std::vector<Gap>> gaps(static_cast<size_t>(clip.channels));
-  for (int64_t c = 0; c < clip.channels; ++c) gaps[static_cast<size_t>(c)] = FindGaps(clip, c);
+  for (int64_t f = 0; f < clip.frames; ++f) {
+    const double* frame = clip.samples.data() + f * clip.channels;
+    for (int64_t c = 0; c < clip.channels; ++c) {
+      if (!std::isnan(frame[c])) continue;
+      std::vector<Gap>& runs = gaps[static_cast<size_t>(c)];
+      if (!runs.empty() && runs.back().first + runs.back().count == f) {
+        ++runs.back().count;
+      } else {
+        runs.push_back(Gap{f, 1});
+      }
+    }
+  }
   return gaps;
 }
 

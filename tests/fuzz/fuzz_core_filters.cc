@@ -25,6 +25,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <limits>
 #include <optional>
 #include <string>
@@ -54,6 +55,12 @@ namespace smoothd::fuzz {
 namespace {
 
 constexpr double kEps = std::numeric_limits<double>::epsilon();
+
+// Bit for bit (NaN equals NaN of the same bits; -0 differs from +0).
+bool SameBits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() &&
+         (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
+}
 
 bool WellFormed(const Clip& clip) {
   return clip.frames > 0 && clip.channels > 0 &&
@@ -774,6 +781,21 @@ void FuzzAngles(FuzzedDataProvider& in, const Clip& clip) {
   const std::string where = absl::StrCat("angles{fold=", fold, "} ", clip.Describe(), ": ");
   std::vector<double> unwrapped = raw;
   for (int64_t c = 0; c < channels; ++c) UnwrapDegrees(unwrapped.data() + c, frames, stride);
+  {
+    // Every column at once, in frame order, is each column on its own, bit for bit.
+    std::vector<int64_t> all(static_cast<size_t>(channels));
+    for (int64_t c = 0; c < channels; ++c) all[static_cast<size_t>(c)] = c;
+    std::vector<double> together = raw;
+    UnwrapDegreesColumns(together.data(), frames, stride, all);
+    SMOOTHD_FUZZ_CHECK(SameBits(together, unwrapped), where + "UnwrapDegreesColumns");
+    std::vector<double> one_by_one = unwrapped;
+    for (int64_t c = 0; c < channels; ++c) {
+      RewrapDegrees(raw.data() + c, one_by_one.data() + c, frames, stride);
+    }
+    together = unwrapped;
+    RewrapDegreesColumns(raw.data(), together.data(), frames, stride, all);
+    SMOOTHD_FUZZ_CHECK(SameBits(together, one_by_one), where + "RewrapDegreesColumns");
+  }
 
   for (int64_t c = 0; c < channels; ++c) {
     auto at = [&](const std::vector<double>& v, int64_t f) {

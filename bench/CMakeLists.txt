@@ -10,7 +10,7 @@ target_link_libraries(bspline_file_bench PRIVATE smoothd_core)
 
 # smoothd_load: concurrent SmoothClip / StreamFilter calls against a smoothd (docs/performance.md).
 add_executable(smoothd_load load.cc)
-target_link_libraries(smoothd_load PRIVATE smoothd_proto gRPC::grpc++ absl::flags
+target_link_libraries(smoothd_load PRIVATE smoothd_proto smoothd_wire gRPC::grpc++ absl::flags
   absl::flags_parse absl::flags_usage absl::strings absl::str_format absl::time)
 
 # Every offline filter side by side on one clip, as ratios to the paper's B-spline.

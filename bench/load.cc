@@ -43,6 +43,7 @@
 #include "absl/strings/str_split.h"
 #include "absl/time/time.h"
 #include "grpcpp/grpcpp.h"
+#include "proto/wire_samples.h"
 #include "smoothd/v1/smoothd.grpc.pb.h"
 
 ABSL_FLAG(std::string, server, "", "host:port of a running smoothd.");
@@ -59,7 +60,11 @@ ABSL_FLAG(int32_t, window, 0, "moving_average window (0: the server's default)."
 ABSL_FLAG(int32_t, channels, 132, "Channels a frame (132: a CMU clip's BVH channels).");
 ABSL_FLAG(int64_t, frames, 100000, "Frames of a clip, or frames sent on one stream.");
 ABSL_FLAG(double, frame_rate, 120.0, "Frames per second of the synthetic signal.");
-ABSL_FLAG(int64_t, chunk_frames, 4096, "clip: frames per FrameChunk request.");
+ABSL_FLAG(int64_t, chunk_frames, 0,
+          "clip: frames per FrameChunk request (0: about 1 MiB of samples, as smoothctl).");
+ABSL_FLAG(std::string, wire, "f64",
+          "How samples travel, both ways: f64 or f32 (raw little-endian bytes) or double "
+          "(the repeated double fields).");
 ABSL_FLAG(int32_t, response_chunk_frames, 0, "clip: header.response_chunk_frames (0: server).");
 ABSL_FLAG(bool, declare_frame_count, true,
           "clip: set header.frame_count (lets the server fit B-splines as chunks arrive).");
@@ -78,6 +83,11 @@ ABSL_FLAG(int64_t, count, 0, "Calls (clips, or streams) in all; 0 = bounded by -
 ABSL_FLAG(absl::Duration, warmup, absl::Seconds(1),
           "The same load, not measured, before each measured run.");
 ABSL_FLAG(bool, compare, false, "Run filter none and then --filter, and print the ratios.");
+ABSL_FLAG(double, max_none_ratio, 0,
+          "With --compare: exit 1 when a call of filter none takes more than this times a "
+          "call of --filter (0: no check). The transport floor must stay a floor: a regression "
+          "that makes moving a clip cost more than smoothing it fails here, as a ratio of two "
+          "runs side by side, not an absolute time.");
 ABSL_FLAG(int32_t, repeat, 1,
           "Runs of each configuration (alternating with --compare); the "
           "report gives each run and the median.");
@@ -243,6 +253,7 @@ struct Load {
   int concurrency = 0, connections = 0, window_requests = 0;
   double rate = 0;
   absl::Duration duration, warmup;
+  v1::SampleEncoding encoding = v1::SAMPLE_ENCODING_FLOAT64_LE;  // --wire.
 };
 
 // What the workers saw; merged after a run.
@@ -351,9 +362,17 @@ class Budget {
   std::atomic<int64_t> claimed_{0};
 };
 
+// The values a message carries, in whichever field they came.
+int64_t ValuesIn(const google::protobuf::RepeatedField<double>& doubles, const std::string& raw,
+                 int encoding) {
+  if (raw.empty()) return doubles.size();
+  return static_cast<int64_t>(raw.size()) /
+         wire::ValueBytes(static_cast<v1::SampleEncoding>(encoding));
+}
+
 // SmoothClip: the header, the pre-built chunks, half-close, read every response.
 void ClipCall(v1::Smoothd::Stub& stub, const std::vector<v1::SmoothClipRequest>& requests,
-              int64_t samples, Tally& t) {
+              int64_t samples, int64_t value_bytes, Tally& t) {
   grpc::ClientContext context;
   const Clock::time_point start = Clock::now();
   auto stream = stub.SmoothClip(&context);
@@ -370,7 +389,8 @@ void ClipCall(v1::Smoothd::Stub& stub, const std::vector<v1::SmoothClipRequest>&
     if (response.has_summary())
       summary = true;
     else
-      received += response.frames().samples_size();
+      received += ValuesIn(response.frames().samples(), response.frames().raw_samples(),
+                           response.frames().raw_encoding());
   }
   const grpc::Status status = stream->Finish();
   const Clock::time_point end = Clock::now();
@@ -382,8 +402,8 @@ void ClipCall(v1::Smoothd::Stub& stub, const std::vector<v1::SmoothClipRequest>&
                                   samples, summary));
   }
   t.frames += samples / requests[0].header().channels_size();
-  t.bytes_out += samples * 8;
-  t.bytes_in += received * 8;
+  t.bytes_out += samples * value_bytes;
+  t.bytes_in += received * value_bytes;
   t.latency_ns.push_back(Nanos(end - start));
   t.upload_ns.push_back(Nanos(sent - start));
   t.first_response_ns.push_back(Nanos(first.value_or(end) - sent));
@@ -408,7 +428,10 @@ void StreamCall(v1::Smoothd::Stub& stub, const v1::StreamFilterRequest& config,
   };
   auto stream = stub.StreamFilter(&context);
   ++t.calls;
-  const int64_t per_request = ring[0].frames().samples_size();
+  auto values_of = [](const v1::StreamFrames& f) {
+    return ValuesIn(f.samples(), f.raw_samples(), f.raw_encoding());
+  };
+  const int64_t per_request = values_of(ring[0].frames());
   const int64_t frames_per = per_request / config.config().channels_size();
   int64_t answered = 0;
   bool summary = false;
@@ -420,9 +443,9 @@ void StreamCall(v1::Smoothd::Stub& stub, const v1::StreamFilterRequest& config,
       return true;
     }
     if (summary || static_cast<int64_t>(r.frames().sequence()) != answered ||
-        r.frames().samples_size() != per_request) {
+        values_of(r.frames()) != per_request) {
       problem = absl::StrFormat("client check: response %d has sequence %d and %d samples",
-                                answered, r.frames().sequence(), r.frames().samples_size());
+                                answered, r.frames().sequence(), values_of(r.frames()));
       context.TryCancel();
       return false;
     }
@@ -525,11 +548,16 @@ Result RunOnce(const Load& load, const std::string& filter,
     *h->mutable_filter() = MakeFilter(filter, false);
     h->set_response_chunk_frames(absl::GetFlag(FLAGS_response_chunk_frames));
     clip_requests.push_back(std::move(header));
+    h->set_response_encoding(load.encoding);
     for (int64_t f = 0; f < load.frames; f += load.chunk_frames) {
       const int64_t n = std::min(load.chunk_frames, load.frames - f);
       v1::SmoothClipRequest r;
-      r.mutable_frames()->mutable_samples()->Add(signal.begin() + f * load.channels,
-                                                 signal.begin() + (f + n) * load.channels);
+      v1::FrameChunk* chunk = r.mutable_frames();
+      if (load.encoding != v1::SAMPLE_ENCODING_REPEATED_DOUBLE) {
+        chunk->set_raw_encoding(load.encoding);
+      }
+      wire::WriteSamples(absl::MakeConstSpan(signal).subspan(f * load.channels, n * load.channels),
+                         load.encoding, {chunk->mutable_samples(), chunk->mutable_raw_samples()});
       clip_requests.push_back(std::move(r));
     }
   } else {
@@ -543,8 +571,12 @@ Result RunOnce(const Load& load, const std::string& filter,
     const int64_t width = load.frames_per_request * load.channels;
     for (int64_t i = 0; i < distinct; ++i) {
       v1::StreamFilterRequest r;
-      r.mutable_frames()->mutable_samples()->Add(signal.begin() + i * width,
-                                                 signal.begin() + (i + 1) * width);
+      v1::StreamFrames* frames = r.mutable_frames();
+      if (load.encoding != v1::SAMPLE_ENCODING_REPEATED_DOUBLE) {
+        frames->set_raw_encoding(load.encoding);
+      }
+      wire::WriteSamples(absl::MakeConstSpan(signal).subspan(i * width, width), load.encoding,
+                         {frames->mutable_samples(), frames->mutable_raw_samples()});
       ring.push_back(std::move(r));
     }
   }
@@ -567,7 +599,8 @@ Result RunOnce(const Load& load, const std::string& filter,
         Tally& t = tallies[static_cast<size_t>(w)];
         while (budget.Claim()) {
           if (clip) {
-            ClipCall(*stub, clip_requests, load.frames * load.channels, t);
+            ClipCall(*stub, clip_requests, load.frames * load.channels,
+                     wire::ValueBytes(load.encoding), t);
           } else {
             StreamCall(*stub, config, mine, requests, pipelined, load.window_requests, load.rate,
                        static_cast<double>(w) / load.concurrency, budget, t);
@@ -738,7 +771,7 @@ int Main() {
   if (absl::GetFlag(FLAGS_quick)) {
     load.channels = std::min(load.channels, 8);
     load.frames = std::min<int64_t>(load.frames, 2000);
-    load.chunk_frames = std::min<int64_t>(load.chunk_frames, 500);
+    load.chunk_frames = 500;
     load.concurrency = 2;
     load.duration = absl::Milliseconds(400);
     load.count = 0;
@@ -748,6 +781,20 @@ int Main() {
   const std::vector<std::string> filters = {"none", "moving_average", "bspline", "kalman"};
   std::string bad;
   if (load.rpc != "clip" && load.rpc != "stream") bad = "--rpc: expected clip or stream";
+  const std::string wire_flag = absl::GetFlag(FLAGS_wire);
+  if (wire_flag == "f64") {
+    load.encoding = v1::SAMPLE_ENCODING_FLOAT64_LE;
+  } else if (wire_flag == "f32") {
+    load.encoding = v1::SAMPLE_ENCODING_FLOAT32_LE;
+  } else if (wire_flag == "double") {
+    load.encoding = v1::SAMPLE_ENCODING_REPEATED_DOUBLE;
+  } else {
+    bad = "--wire: expected f64, f32 or double";
+  }
+  if (load.chunk_frames == 0 && load.channels > 0) {  // About 1 MiB a request.
+    load.chunk_frames = std::max<int64_t>(
+        1, (int64_t{1} << 20) / (wire::ValueBytes(load.encoding) * load.channels));
+  }
   if (std::find(filters.begin(), filters.end(), load.filter) == filters.end()) {
     bad = "--filter: expected none, moving_average, bspline or kalman";
   }
@@ -800,7 +847,8 @@ int Main() {
   std::string header = absl::StrFormat(
       "%s %s: %d channels x %d frames%s, concurrency %d over %d connection(s), %s%s", target,
       clip ? "SmoothClip" : "StreamFilter", load.channels, load.frames,
-      clip ? absl::StrFormat(" in chunks of %d", load.chunk_frames)
+      clip ? absl::StrFormat(" in chunks of %d, wire %s", load.chunk_frames,
+                             absl::GetFlag(FLAGS_wire))
            : absl::StrFormat(" a stream, %d a request, %s%s", load.frames_per_request, load.mode,
                              load.rate > 0 ? absl::StrFormat(" at %g/s", load.rate) : ""),
       load.concurrency, load.connections,
@@ -869,6 +917,20 @@ int Main() {
                    spawned->Tail().c_str());
       return 1;
     }
+  }
+  if (const double bound = absl::GetFlag(FLAGS_max_none_ratio); bound > 0 && !ratio.empty()) {
+    const Summary& a = medians.at("none");
+    const Summary& b = medians.at(load.filter);
+    const double none_over_filter = b.calls_s / a.calls_s;  // Time a call: none / filter.
+    if (!(none_over_filter <= bound)) {
+      std::fprintf(stderr,
+                   "smoothd_load: a call of filter none takes %.2fx a call of %s "
+                   "(--max_none_ratio = %g): the transport floor has regressed\n",
+                   none_over_filter, load.filter.c_str(), bound);
+      return 1;
+    }
+    std::printf("check: none / %s time a call x%.3f <= %g\n", load.filter.c_str(), none_over_filter,
+                bound);
   }
   if (failed > absl::GetFlag(FLAGS_max_errors)) {
     std::fprintf(stderr, "smoothd_load: %lld failed calls (--max_errors = %lld)\n",

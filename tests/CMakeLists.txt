@@ -37,8 +37,23 @@ if(SMOOTHD_BUILD_BENCH)
   add_test(NAME load_stream_smoke
     COMMAND smoothd_load --spawn=$<TARGET_FILE:smoothd> --quick --rpc=stream --filter=kalman
       --compare --mode=pipelined)
-  set_tests_properties(core_bench_smoke filters_bench_smoke compare_scipy_quick load_clip_smoke load_stream_smoke
-    PROPERTIES TIMEOUT 120)
+  # The transport floor stays a floor: filter none may not cost more than 2.5x the B-spline
+  # (which fits as the chunks arrive) on the same path, side by side in one run, at a size
+  # where a data path that strides through memory or copies the clip again shows (100,000 x
+  # 132: 106 MB each way). Measured here: 1.2-1.5x at this commit, 1.9-2.2x before the
+  # unwrapping went in frame order, 5.9x in the regression issue 13 found. A ratio, never an
+  # absolute time; run alone, as memory bandwidth shared with other tests skews it.
+  add_test(NAME load_clip_ratio
+    COMMAND smoothd_load --spawn=$<TARGET_FILE:smoothd> --rpc=clip --filter=bspline --compare
+      --frames=100000 --channels=132 --count=2 --warmup=0s --max_none_ratio=2.5)
+  # The Python client's path, the same way (bench/python_client_bench.py --check).
+  add_test(NAME python_client_bench_check
+    COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/bench/python_client_bench.py --check
+      --smoothd $<TARGET_FILE:smoothd> --proto-dir ${PROJECT_SOURCE_DIR}/proto
+      --frames 20000 --channels 32)
+  set_tests_properties(core_bench_smoke filters_bench_smoke compare_scipy_quick load_clip_smoke
+    load_stream_smoke load_clip_ratio python_client_bench_check PROPERTIES TIMEOUT 120)
+  set_tests_properties(load_clip_ratio python_client_bench_check PROPERTIES RUN_SERIAL TRUE)
 endif()
 add_subdirectory(cli)
 smoothd_add_tests(security smoothd_server_lib)

@@ -4,12 +4,15 @@ SMOOTHD_ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 SMOOTHD_BUILD=${SMOOTHD_BUILD:-$SMOOTHD_ROOT/build}
 
 # Debian bookworm packages: the toolchain, the libraries, and Debian's Python with numpy, scipy
-# and grpcio for the reference computations and the Python client test.
+# and grpcio for the reference computations and the Python client test; pip, setuptools and
+# wheel install clients/python (its stubs from protoc and grpc_python_plugin, the health
+# service's from grpc-proto), pytest runs its tests, matplotlib its example.
 SMOOTHD_PACKAGES=(
   g++ cmake make pkg-config
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto
   libeigen3-dev libabsl-dev libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-numpy python3-scipy python3-grpcio python3-protobuf
+  python3-pip python3-setuptools python3-wheel python3-pytest python3-matplotlib
   chromium openssl clang-14 libclang-rt-14-dev
 )
 

@@ -12,7 +12,7 @@ SMOOTHD_ASAN_BUILD=${SMOOTHD_ASAN_BUILD:-$SMOOTHD_ROOT/build-asan}
 # and their C++ is the same code the in-process tests run), the benchmarks (not built here), and
 # tests/reliability's suites that bound the server's RSS, which ASan's shadow memory and
 # quarantine (256 MB by default) inflate by design: their bounds fail with no report.
-SMOOTHD_ASAN_EXCLUDE=${SMOOTHD_ASAN_EXCLUDE:-"smoothctl_cli|python_client|compare_scipy|load_|bench|BadRequestsTest|ClientCancelTest|SlowReaderTest"}
+SMOOTHD_ASAN_EXCLUDE=${SMOOTHD_ASAN_EXCLUDE:-"smoothctl_cli|python_client|python_package|compare_scipy|load_|bench|BadRequestsTest|ClientCancelTest|SlowReaderTest"}
 
 # Configures $SMOOTHD_ASAN_BUILD with -DSMOOTHD_SANITIZE=ON, builds, runs ctest; output only on
 # failure (the build log's errors, or ctest's failing tests with their sanitizer reports).

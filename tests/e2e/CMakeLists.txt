@@ -16,3 +16,12 @@ add_test(NAME python_client
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python_client_test.py
           --smoothd $<TARGET_FILE:smoothd> --proto-dir ${PROJECT_SOURCE_DIR}/proto)
 set_tests_properties(python_client PROPERTIES TIMEOUT 120)
+
+# The Python client package (clients/python, import name smoothd), installed as a user would
+# (pip install --no-deps --no-build-isolation, into a temporary folder) and run against the real
+# binary: values against scipy, every filter, errors, TLS and tokens, resume after a killed
+# replica, both raw encodings, clips over the message limit, the example.
+add_test(NAME python_package
+  COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/clients/python/tests
+          --smoothd $<TARGET_FILE:smoothd> --proto-dir ${PROJECT_SOURCE_DIR}/proto)
+set_tests_properties(python_package PROPERTIES TIMEOUT 240)

@@ -166,7 +166,7 @@ absl::Status Append(const google::protobuf::RepeatedField<double>& doubles, cons
                     int encoding, const char* field, std::vector<double>& out) {
   absl::StatusOr<wire::WireSamples> values = wire::WireSamples::Read(
       doubles, raw, raw.empty() ? v1::SAMPLE_ENCODING_UNSPECIFIED : encoding,
-      absl::StrCat("SmoothClip response ", field));
+      [&] { return absl::StrCat("SmoothClip response ", field); });
   if (!values.ok()) return absl::DataLossError(values.status().message());
   out.insert(out.end(), values->values().begin(), values->values().end());
   return absl::OkStatus();

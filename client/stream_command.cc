@@ -107,7 +107,7 @@ int Stream(const Command& cmd) {
     }
     absl::StatusOr<wire::WireSamples> values =
         wire::WireSamples::Read(f.samples(), f.raw_samples(), f.raw_encoding(),
-                                absl::StrFormat("response %d", latency_ms.size()));
+                                [&] { return absl::StrFormat("response %d", latency_ms.size()); });
     if (!values.ok() && problem.empty()) problem = std::string(values.status().message());
     if (values.ok()) output.insert(output.end(), values->values().begin(), values->values().end());
   }

@@ -44,7 +44,7 @@ absl::Status CheckResponseEncoding(int encoding, absl::string_view field) {
 
 absl::StatusOr<WireSamples> WireSamples::Read(
     const google::protobuf::RepeatedField<double>& doubles, const std::string& raw,
-    int raw_encoding, absl::string_view message, std::vector<double>* scratch) {
+    int raw_encoding, absl::FunctionRef<std::string()> message, std::vector<double>* scratch) {
   WireSamples samples;
   const bool raw_encoding_set = raw_encoding != v1::SAMPLE_ENCODING_UNSPECIFIED;
   if (raw.empty() && !raw_encoding_set) {
@@ -57,14 +57,14 @@ absl::StatusOr<WireSamples> WireSamples::Read(
     return absl::InvalidArgumentError(
         absl::StrFormat("%s.raw_encoding = %s: raw_samples are SAMPLE_ENCODING_FLOAT64_LE or "
                         "SAMPLE_ENCODING_FLOAT32_LE%s",
-                        message, EncodingName(raw_encoding),
+                        message(), EncodingName(raw_encoding),
                         v1::SampleEncoding_IsValid(raw_encoding) ? "" : " (an unknown encoding)"));
   }
   if (!doubles.empty()) {
     return absl::InvalidArgumentError(absl::StrFormat(
         "%s: both samples (%d values) and raw_samples (%d bytes) are set; a message carries "
         "its samples in one of them",
-        message, doubles.size(), raw.size()));
+        message(), doubles.size(), raw.size()));
   }
   const auto encoding = static_cast<v1::SampleEncoding>(raw_encoding);
   const int64_t size = ValueBytes(encoding);
@@ -72,7 +72,7 @@ absl::StatusOr<WireSamples> WireSamples::Read(
   if (bytes % size != 0) {
     return absl::InvalidArgumentError(
         absl::StrFormat("%s.raw_samples: %d bytes are not a whole number of %d-byte %s values",
-                        message, bytes, size, EncodingName(encoding)));
+                        message(), bytes, size, EncodingName(encoding)));
   }
   samples.encoding_ = encoding;
   std::vector<double>& decoded = scratch != nullptr ? *scratch : samples.decoded_;

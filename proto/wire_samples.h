@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "absl/functional/function_ref.h"
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
 #include "absl/types/span.h"
@@ -29,13 +30,13 @@ absl::Status CheckResponseEncoding(int encoding, absl::string_view field);
 class WireSamples {
  public:
   // From `doubles` or `raw` in `raw_encoding`, never both. `message` names the message in
-  // errors ("frames (chunk 3)"). +-Inf is left to the caller, whose message names the frame
-  // and the channel. Raw bytes are decoded into `scratch` when given (a caller reading many
-  // messages reuses one buffer, and its pages), else into the WireSamples itself; the values
-  // then live as long as the buffer.
+  // errors ("frames (chunk 3)"); it is asked only when there is one. +-Inf is left to the caller,
+  // whose message names the frame and the channel. Raw bytes are decoded into `scratch` when given
+  // (a caller reading many messages reuses one buffer, and its pages), else into the WireSamples
+  // itself; the values then live as long as the buffer.
   static absl::StatusOr<WireSamples> Read(const google::protobuf::RepeatedField<double>& doubles,
                                           const std::string& raw, int raw_encoding,
-                                          absl::string_view message,
+                                          absl::FunctionRef<std::string()> message,
                                           std::vector<double>* scratch = nullptr);
 
   // REPEATED_DOUBLE, FLOAT64_LE or FLOAT32_LE; UNSPECIFIED for a message without samples.

@@ -170,9 +170,9 @@ absl::Status ClipSession::OnHeader(const v1::ClipHeader& header) {
 absl::Status ClipSession::OnFrames(const v1::FrameChunk& chunk) {
   ++chunks_;
   const int64_t channels = this->channels();
-  absl::StatusOr<wire::WireSamples> wire =
-      wire::WireSamples::Read(chunk.samples(), chunk.raw_samples(), chunk.raw_encoding(),
-                              absl::StrFormat("frames (chunk %d)", chunks_), &decoded_);
+  absl::StatusOr<wire::WireSamples> wire = wire::WireSamples::Read(
+      chunk.samples(), chunk.raw_samples(), chunk.raw_encoding(),
+      [&] { return absl::StrFormat("frames (chunk %d)", chunks_); }, &decoded_);
   if (!wire.ok()) return wire.status();
   const absl::Span<const double> all = wire->values();
   const int64_t values = static_cast<int64_t>(all.size());

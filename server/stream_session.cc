@@ -181,9 +181,9 @@ absl::Status StreamSession::Resume(const std::string& token) {
 
 absl::Status StreamSession::OnFrames(const v1::StreamFrames& frames, v1::StreamFrames& out) {
   const int64_t channels = this->channels();
-  absl::StatusOr<wire::WireSamples> wire =
-      wire::WireSamples::Read(frames.samples(), frames.raw_samples(), frames.raw_encoding(),
-                              absl::StrFormat("frames (sequence %d)", frames.sequence()));
+  absl::StatusOr<wire::WireSamples> wire = wire::WireSamples::Read(
+      frames.samples(), frames.raw_samples(), frames.raw_encoding(),
+      [&] { return absl::StrFormat("frames (sequence %d)", frames.sequence()); }, &decoded_);
   if (!wire.ok()) return wire.status();
   const absl::Span<const double> in = wire->values();
   const int64_t values = static_cast<int64_t>(in.size());

@@ -61,7 +61,8 @@ class StreamSession {
   int64_t resume_every_ = 0;
   uint64_t fingerprint_ = 0;
   v1::SampleEncoding response_encoding_ = v1::SAMPLE_ENCODING_UNSPECIFIED;  // As configured.
-  std::vector<double> output_;  // One request's output, before it is encoded.
+  std::vector<double> output_;   // One request's output, before it is encoded.
+  std::vector<double> decoded_;  // One request's raw samples, decoded.
 };
 
 }  // namespace smoothd::server

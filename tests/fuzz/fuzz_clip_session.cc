@@ -52,8 +52,9 @@ void Run(const uint8_t* data, size_t size) {
                          absl::StrCat(f.first_frame(), " != ", next_frame));
       SMOOTHD_FUZZ_CHECK(f.frame_count() > 0, absl::StrCat(f.frame_count()));
       // Each array in one encoding, readable back (raw or repeated, as the client asked).
-      const auto samples = wire::WireSamples::Read(
-          f.samples(), f.raw_samples(), f.raw_samples().empty() ? 0 : f.raw_encoding(), "samples");
+      const auto samples = wire::WireSamples::Read(f.samples(), f.raw_samples(),
+                                                   f.raw_samples().empty() ? 0 : f.raw_encoding(),
+                                                   [] { return std::string("samples"); });
       SMOOTHD_FUZZ_CHECK(samples.ok(), samples.status().ToString());
       const int64_t values = static_cast<int64_t>(samples->values().size());
       SMOOTHD_FUZZ_CHECK(values == f.frame_count() * channels,
@@ -61,7 +62,7 @@ void Run(const uint8_t* data, size_t size) {
       for (const auto& [doubles, raw] : {std::pair{&f.velocity(), &f.raw_velocity()},
                                          std::pair{&f.acceleration(), &f.raw_acceleration()}}) {
         const auto d = wire::WireSamples::Read(*doubles, *raw, raw->empty() ? 0 : f.raw_encoding(),
-                                               "derivative");
+                                               [] { return std::string("derivative"); });
         SMOOTHD_FUZZ_CHECK(d.ok(), d.status().ToString());
         SMOOTHD_FUZZ_CHECK(
             d->values().empty() || static_cast<int64_t>(d->values().size()) == values, "");

@@ -49,11 +49,11 @@ void Run(const uint8_t* data, size_t size) {
                            (in.timestamp() != in.timestamp() && out.timestamp() != out.timestamp()),
                        "timestamp echoed");
     SMOOTHD_FUZZ_CHECK(out.frame_count() >= 1, absl::StrCat(out.frame_count()));
-    const auto in_values =
-        wire::WireSamples::Read(in.samples(), in.raw_samples(), in.raw_encoding(), "in");
-    const auto out_values =
-        wire::WireSamples::Read(out.samples(), out.raw_samples(),
-                                out.raw_samples().empty() ? 0 : out.raw_encoding(), "out");
+    const auto in_values = wire::WireSamples::Read(
+        in.samples(), in.raw_samples(), in.raw_encoding(), [] { return std::string("in"); });
+    const auto out_values = wire::WireSamples::Read(
+        out.samples(), out.raw_samples(), out.raw_samples().empty() ? 0 : out.raw_encoding(),
+        [] { return std::string("out"); });
     SMOOTHD_FUZZ_CHECK(in_values.ok() && out_values.ok(), "answered frames read back");
     const size_t count = out_values->values().size();
     SMOOTHD_FUZZ_CHECK(count == in_values->values().size(),

@@ -71,7 +71,8 @@ bool ConstantTimeEquals(absl::string_view a, absl::string_view b) {
   return diff == 0;
 }
 
-grpc::Status Authorize(const grpc::ServerContext& context, const std::vector<std::string>& tokens) {
+grpc::Status Authorize(const grpc::ServerContextBase& context,
+                       const std::vector<std::string>& tokens) {
   if (tokens.empty()) return grpc::Status::OK;
   const auto& metadata = context.client_metadata();
   auto it = metadata.find("authorization");

@@ -33,7 +33,8 @@ bool ConstantTimeEquals(absl::string_view a, absl::string_view b);
 
 // OK when no tokens are configured, or the call carries "authorization: Bearer <token>" with
 // one of them; UNAUTHENTICATED otherwise. Every token is compared, whatever matches.
-grpc::Status Authorize(const grpc::ServerContext& context, const std::vector<std::string>& tokens);
+grpc::Status Authorize(const grpc::ServerContextBase& context,
+                       const std::vector<std::string>& tokens);
 
 }  // namespace smoothd::server
 

@@ -38,8 +38,9 @@ absl::StatusOr<std::unique_ptr<SmoothdServer>> SmoothdServer::Start(const Server
       static_cast<int>(std::min<int64_t>(options.limits.max_message_bytes, INT32_MAX));
   builder.SetMaxReceiveMessageSize(max_bytes);
   builder.SetMaxSendMessageSize(max_bytes);
-  // Each open stream holds a thread of the synchronous server: leave room for every allowed
-  // stream plus the unary calls and the pollers.
+  // Each SmoothClip holds a thread of the synchronous server while it runs (StreamFilter's
+  // reactors hold none): leave room for every allowed call plus the unary calls and the
+  // pollers.
   const int threads = options.threads > 0
                           ? options.threads
                           : static_cast<int>(options.limits.max_concurrent_streams) + 16;

@@ -21,7 +21,7 @@ namespace {
 // Read() returns false both when the client half-closes and when the call ends under it; the
 // call has ended if it was cancelled or its deadline has passed (the cancellation can lag the
 // failed Read by a moment).
-bool Ended(const grpc::ServerContext& context) {
+bool Ended(const grpc::ServerContextBase& context) {
   return context.IsCancelled() || std::chrono::system_clock::now() >= context.deadline();
 }
 
@@ -63,7 +63,7 @@ class SmoothdService::StreamSlot {
 class SmoothdService::Call {
  public:
   template <typename Session>
-  Call(SmoothdService& service, grpc::ServerContext* context, absl::string_view method,
+  Call(SmoothdService& service, grpc::ServerContextBase* context, absl::string_view method,
        const Session& session)
       : service_(service),
         context_(context),
@@ -94,6 +94,9 @@ class SmoothdService::Call {
       LogRpc({method_, context_->peer(), sizes.frames, sizes.channels, sizes.filters,
               absl::Now() - start_, status});
     }
+    // The slot is free before the client has the status (a reactor lives on until gRPC has
+    // sent it), so that a client that saw its call end can count on the room it left.
+    slot_.reset();
     return status;
   }
 
@@ -103,7 +106,7 @@ class SmoothdService::Call {
     std::string filters;
   };
   SmoothdService& service_;
-  grpc::ServerContext* context_;
+  grpc::ServerContextBase* context_;
   absl::string_view method_;
   std::function<Sizes()> sizes_;
   absl::Time start_;
@@ -136,32 +139,80 @@ grpc::Status SmoothdService::SmoothClip(
   return call.End(ToGrpcStatus(s));
 }
 
-grpc::Status SmoothdService::StreamFilter(
-    grpc::ServerContext* context,
-    grpc::ServerReaderWriter<v1::StreamFilterResponse, v1::StreamFilterRequest>* stream) {
-  StreamSession session(limits_);
-  Call call(*this, context, "StreamFilter", session);
-  if (!call.refusal().ok()) return call.End(call.refusal());
-  v1::StreamFilterRequest request;
-  v1::StreamFilterResponse response;
-  while (stream->Read(&request)) {
-    call.watch().Progress();
-    bool answered = false;
-    if (absl::Status s = session.OnRequest(request, response, answered); !s.ok()) {
-      return call.End(ToGrpcStatus(s));
+// StreamFilter, top to bottom: the config, then each request answered before the next is read
+// (one response in flight, so a client that never reads holds the stream to one response and
+// HTTP/2 flow control does the rest), then on half-close the summary and the status.
+class SmoothdService::StreamReactor final
+    : public grpc::ServerBidiReactor<v1::StreamFilterRequest, v1::StreamFilterResponse> {
+ public:
+  StreamReactor(SmoothdService& service, grpc::CallbackServerContext* context)
+      : context_(context),
+        session_(service.limits_),
+        call_(service, context, "StreamFilter", session_) {
+    if (!call_.refusal().ok()) {
+      End(call_.refusal());
+      return;
     }
-    if (answered && !stream->Write(response)) {
-      return call.End(grpc::Status(grpc::StatusCode::CANCELLED, "client went away"));
-    }
-    call.watch().Progress();
+    StartRead(&request_);
   }
-  if (call.watch().timed_out() || Ended(*context)) return call.End(grpc::Status::CANCELLED);
-  absl::StatusOr<v1::StreamSummary> summary = session.Finish();
-  if (!summary.ok()) return call.End(ToGrpcStatus(summary.status()));
-  v1::StreamFilterResponse last;
-  *last.mutable_summary() = *std::move(summary);
-  stream->Write(last);
-  return call.End(grpc::Status::OK);
+
+  void OnReadDone(bool ok) override {
+    if (!ok) {  // The client half-closed, or the call ended under it.
+      Close();
+      return;
+    }
+    call_.watch().Progress();
+    bool answered = false;
+    if (absl::Status s = session_.OnRequest(request_, response_, answered); !s.ok()) {
+      End(ToGrpcStatus(s));
+      return;
+    }
+    if (answered) {
+      StartWrite(&response_);
+    } else {
+      StartRead(&request_);
+    }
+  }
+
+  void OnWriteDone(bool ok) override {
+    if (!ok) {
+      End(grpc::Status(grpc::StatusCode::CANCELLED, "client went away"));
+      return;
+    }
+    call_.watch().Progress();
+    StartRead(&request_);
+  }
+
+  void OnDone() override { delete this; }
+
+ private:
+  void Close() {
+    if (call_.watch().timed_out() || Ended(*context_)) {
+      End(grpc::Status::CANCELLED);
+      return;
+    }
+    absl::StatusOr<v1::StreamSummary> summary = session_.Finish();
+    if (!summary.ok()) {
+      End(ToGrpcStatus(summary.status()));
+      return;
+    }
+    *last_.mutable_summary() = *std::move(summary);
+    StartWriteAndFinish(&last_, grpc::WriteOptions(), call_.End(grpc::Status::OK));
+  }
+
+  void End(grpc::Status status) { Finish(call_.End(std::move(status))); }
+
+  grpc::CallbackServerContext* const context_;
+  StreamSession session_;
+  Call call_;  // After the session, whose sizes it logs.
+  v1::StreamFilterRequest request_;
+  v1::StreamFilterResponse response_;  // Filled in place, request after request.
+  v1::StreamFilterResponse last_;      // The summary.
+};
+
+grpc::ServerBidiReactor<v1::StreamFilterRequest, v1::StreamFilterResponse>*
+SmoothdService::StreamFilter(grpc::CallbackServerContext* context) {
+  return new StreamReactor(*this, context);
 }
 
 grpc::Status SmoothdService::IdleStatus() const {

@@ -16,7 +16,10 @@
 
 namespace smoothd::server {
 
-class SmoothdService final : public v1::Smoothd::Service {
+// StreamFilter runs on gRPC's callback API (a reactor a stream, no thread held while it waits
+// for its client); SmoothClip and GetCapabilities on the synchronous one.
+class SmoothdService final
+    : public v1::Smoothd::WithCallbackMethod_StreamFilter<v1::Smoothd::Service> {
  public:
   explicit SmoothdService(const ServerLimits& limits, bool log_rpcs = true,
                           std::vector<std::string> tokens = {})
@@ -28,9 +31,8 @@ class SmoothdService final : public v1::Smoothd::Service {
   grpc::Status SmoothClip(
       grpc::ServerContext* context,
       grpc::ServerReaderWriter<v1::SmoothClipResponse, v1::SmoothClipRequest>* stream) override;
-  grpc::Status StreamFilter(
-      grpc::ServerContext* context,
-      grpc::ServerReaderWriter<v1::StreamFilterResponse, v1::StreamFilterRequest>* stream) override;
+  grpc::ServerBidiReactor<v1::StreamFilterRequest, v1::StreamFilterResponse>* StreamFilter(
+      grpc::CallbackServerContext* context) override;
   grpc::Status GetCapabilities(grpc::ServerContext* context,
                                const v1::GetCapabilitiesRequest* request,
                                v1::Capabilities* response) override;
@@ -43,6 +45,7 @@ class SmoothdService final : public v1::Smoothd::Service {
  private:
   class StreamSlot;                 // Holds one of max_concurrent_streams while a call runs.
   class Call;                       // What every streaming call does around its work.
+  class StreamReactor;              // One StreamFilter call.
   grpc::Status IdleStatus() const;  // What the log says of a call the watchdog ended.
 
   const ServerLimits limits_;

@@ -47,7 +47,7 @@ void Watchdog::Run() {
   }
 }
 
-Watchdog::Watch::Watch(Watchdog& dog, grpc::ServerContext* context) : dog_(dog) {
+Watchdog::Watch::Watch(Watchdog& dog, grpc::ServerContextBase* context) : dog_(dog) {
   if (!dog_.enabled()) return;
   std::lock_guard<std::mutex> lock(dog_.mu_);
   entry_ = dog_.entries_.emplace(dog_.entries_.end(), context, NowNs());

@@ -19,8 +19,8 @@ namespace smoothd::server {
 class Watchdog {
  private:
   struct Entry {
-    Entry(grpc::ServerContext* c, int64_t now) : context(c), last_progress_ns(now) {}
-    grpc::ServerContext* context;
+    Entry(grpc::ServerContextBase* c, int64_t now) : context(c), last_progress_ns(now) {}
+    grpc::ServerContextBase* context;
     std::atomic<int64_t> last_progress_ns;
     std::atomic<bool> timed_out{false};
   };
@@ -37,7 +37,7 @@ class Watchdog {
   // Watches one call until it goes away.
   class Watch {
    public:
-    Watch(Watchdog& dog, grpc::ServerContext* context);
+    Watch(Watchdog& dog, grpc::ServerContextBase* context);
     ~Watch();
     Watch(const Watch&) = delete;
     Watch& operator=(const Watch&) = delete;

@@ -15,7 +15,10 @@ def test_the_stubs_are_generated_into_the_install_never_in_the_source(pytestconf
     assert smoothd.__file__.startswith(site)
     assert smoothd_pb2.__file__.startswith(site)
     assert smoothd_pb2.DESCRIPTOR.name == "smoothd/v1/smoothd.proto"
-    for root, _, files in os.walk(harness.PACKAGE_DIR):
+    # The source tree, without what an install from it leaves behind (pip's build/ and
+    # egg-info, both in .gitignore): no generated stub was ever written into the source.
+    for root, dirs, files in os.walk(harness.PACKAGE_DIR):
+        dirs[:] = [d for d in dirs if d != "build" and not d.endswith(".egg-info")]
         assert not [f for f in files if f.endswith(("_pb2.py", "_pb2_grpc.py"))], root
 
 

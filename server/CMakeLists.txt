@@ -15,6 +15,7 @@ add_library(smoothd_server_lib
   stream_session.cc
   stream_state.cc
   watchdog.cc
+  worker_pool.cc
   ${filter_descriptors}
 )
 target_include_directories(smoothd_server_lib PUBLIC ${PROJECT_SOURCE_DIR})

@@ -12,6 +12,7 @@
 #include "proto/wire_samples.h"
 #include "server/metrics_proto.h"
 #include "server/offline_filter.h"
+#include "server/release_pages.h"
 #include "server/status.h"
 
 namespace smoothd::server {
@@ -42,6 +43,11 @@ struct ClipSession::Group {
   // With rotations, when the filter gives a curve: the whole output, evaluated and wrapped
   // back (what is sent). A filter that gives frames has its output wrapped back in place.
   FrameMatrix wrapped;
+  // Answered as the frames arrive: per column, its filter, and the gap it is in (the gap's
+  // first frame, -1 when in none) and whether the filter has filled it so far.
+  std::vector<std::unique_ptr<ChannelStream>> streams;
+  std::vector<int64_t> gap_first;
+  std::vector<bool> gap_filled;
 };
 
 ClipSession::ClipSession(const ServerLimits& limits) : limits_(limits) {}
@@ -147,6 +153,25 @@ absl::Status ClipSession::OnHeader(const v1::ClipHeader& header) {
     if (group->accumulator != nullptr) group->turn_logs.resize(group->rotations.size());
     groups_.push_back(std::move(group));
   }
+  answers_early_ = std::all_of(groups_.begin(), groups_.end(), [](const auto& group) {
+    return group->filter().runs_causally(group->plan.filter) && group->rotations.empty();
+  });
+  if (answers_early_) {
+    for (auto& group : groups_) {
+      for (int64_t k = 0; k < group->width(); ++k) {
+        absl::StatusOr<std::unique_ptr<ChannelStream>> stream =
+            group->filter().Stream(group->plan.filter, header.frame_rate());
+        if (!stream.ok()) return Prefixed(absl::StrCat(group->plan.field, "."), stream.status());
+        group->streams.push_back(*std::move(stream));
+      }
+      group->gap_first.assign(static_cast<size_t>(group->width()), -1);
+      group->gap_filled.assign(static_cast<size_t>(group->width()), true);
+      group->result.emplace();
+      group->result->reports.resize(static_cast<size_t>(group->width()));
+      const std::string gap_fill(group->filter().gap_fill(group->plan.filter));
+      for (v1::ChannelResult& report : group->result->reports) report.set_gap_fill(gap_fill);
+    }
+  }
   if (header.response_chunk_frames() > 0) {
     const int64_t arrays = 1 + derivatives_;
     const int64_t bytes =
@@ -211,6 +236,14 @@ absl::Status ClipSession::OnFrames(const v1::FrameChunk& chunk) {
     }
     ++valid_[static_cast<size_t>(i % channels)];
   }
+  if (answers_early_) {
+    const size_t at = answered_.size();
+    answered_.resize(at + static_cast<size_t>(values));
+    for (auto& group : groups_) AnswerFrames(*group, samples, count, answered_.data() + at);
+    frames_ += count;
+    QueueAnswered(false);
+    return absl::OkStatus();
+  }
   std::vector<double> gathered;
   for (auto& group : groups_) {
     absl::Span<const double> mine = all;
@@ -252,17 +285,60 @@ absl::Status ClipSession::OnFrames(const v1::FrameChunk& chunk) {
   return absl::OkStatus();
 }
 
-absl::Status ClipSession::Smooth(Group& group) {
-  const std::string prefix = absl::StrCat(group.plan.field, ".");
-  // Errors core would report by column index are caught here, by channel name.
+// Frame by frame, each column's filter given its sample: the output goes where the frame's
+// channel is in `out` (frames of every channel), with the metrics and the gaps as they go.
+void ClipSession::AnswerFrames(Group& group, const double* samples, int64_t count, double* out) {
+  const int64_t channels = this->channels();
+  const double rate = header_.frame_rate();
+  const std::vector<int64_t>& columns = group.plan.channels;
+  for (int64_t f = 0; f < count; ++f) {
+    const int64_t frame = frames_ + f;
+    const double t = FrameTime(frame, rate);
+    const double* in = samples + f * channels;
+    double* o = out + f * channels;
+    for (size_t k = 0; k < columns.size(); ++k) {
+      const double x = in[columns[k]];
+      const double y = group.streams[k]->Filter(x, t);
+      o[columns[k]] = y;
+      group.metrics[k].Add(x, y);
+      int64_t& gap = group.gap_first[k];
+      if (std::isnan(x)) {
+        if (gap < 0) {
+          gap = frame;
+          group.gap_filled[k] = true;
+        }
+        if (std::isnan(y)) group.gap_filled[k] = false;
+      } else if (gap >= 0) {
+        CloseGap(group, k, frame);
+      }
+    }
+  }
+}
+
+void ClipSession::CloseGap(Group& group, size_t column, int64_t end) {
+  v1::Gap* gap = group.result->reports[column].add_gaps();
+  gap->set_first_frame(group.gap_first[column]);
+  gap->set_frame_count(end - group.gap_first[column]);
+  gap->set_filled(group.gap_filled[column]);
+  group.gap_first[column] = -1;
+}
+
+// Errors core would report by column index are caught here, by channel name.
+absl::Status ClipSession::CheckChannels(const Group& group) const {
   for (int64_t c : group.plan.channels) {
     if (absl::Status s =
             group.filter().CheckChannel(group.plan.filter, valid_[static_cast<size_t>(c)],
                                         channel_names_[static_cast<size_t>(c)]);
         !s.ok()) {
-      return Prefixed(prefix, s);
+      return Prefixed(absl::StrCat(group.plan.field, "."), s);
     }
   }
+  return absl::OkStatus();
+}
+
+absl::Status ClipSession::Smooth(Group& group) {
+  const std::string prefix = absl::StrCat(group.plan.field, ".");
+  if (absl::Status s = CheckChannels(group); !s.ok()) return s;
   if (group.accumulator != nullptr) {
     absl::StatusOr<OfflineResult> result =
         FinishAccumulated(group.plan.filter, *group.accumulator, prefix);
@@ -309,7 +385,8 @@ absl::Status ClipSession::Smooth(Group& group) {
   return absl::OkStatus();
 }
 
-absl::Status ClipSession::Finish(Sender send, const std::function<bool()>& cancelled) {
+absl::Status ClipSession::Complete(const std::function<bool()>& cancelled) {
+  if (completed_) return absl::FailedPreconditionError("the clip was completed already");
   if (!has_header_) {
     return absl::FailedPreconditionError(
         "header: missing; the first request must carry the clip header");
@@ -335,12 +412,46 @@ absl::Status ClipSession::Finish(Sender send, const std::function<bool()>& cance
       return Prefixed(absl::StrCat(group->plan.field, "."), s);
     }
     if (cancelled && cancelled()) return absl::CancelledError("cancelled before smoothing ended");
-    if (absl::Status s = Smooth(*group); !s.ok()) return s;
+    if (answers_early_) {
+      if (absl::Status s = CheckChannels(*group); !s.ok()) return s;
+      for (size_t k = 0; k < group->gap_first.size(); ++k) {
+        if (group->gap_first[k] >= 0) CloseGap(*group, k, frames_);
+      }
+    } else if (absl::Status s = Smooth(*group); !s.ok()) {
+      return s;
+    }
   }
-  if (absl::Status s = SendFrames(send); !s.ok()) return s;
-  v1::SmoothClipResponse last;
-  *last.mutable_summary() = Summary();
-  if (!send(last)) return absl::CancelledError("client went away before the summary");
+  if (answers_early_) QueueAnswered(true);
+  completed_ = true;
+  return absl::OkStatus();
+}
+
+bool ClipSession::Next(v1::SmoothClipResponse& response) {
+  if (!ready_.empty()) {
+    response = std::move(ready_.front());
+    ready_.pop_front();
+    return true;
+  }
+  if (!completed_ || summarized_) return false;
+  if (sent_frames_ < frames_) {  // Answered early, every frame is in ready_.
+    NextFrames(response);
+    return true;
+  }
+  response.Clear();
+  *response.mutable_summary() = Summary();
+  summarized_ = true;
+  return true;
+}
+
+absl::Status ClipSession::Finish(Sender send, const std::function<bool()>& cancelled) {
+  if (absl::Status s = Complete(cancelled); !s.ok()) return s;
+  v1::SmoothClipResponse response;
+  while (Next(response)) {
+    if (!send(response)) {
+      return absl::CancelledError(summarized_ ? "client went away before the summary"
+                                              : "client went away while frames were sent");
+    }
+  }
   return absl::OkStatus();
 }
 
@@ -356,95 +467,125 @@ void ClipSession::MarkUnfilled(Group& group, int64_t column, int64_t frame) {
   if (frame < gap.first_frame() + gap.frame_count()) gap.set_filled(false);
 }
 
-absl::Status ClipSession::SendFrames(Sender send) {
-  const int64_t channels = this->channels();
+int64_t ClipSession::ChunkFrames() const {
+  if (header_.response_chunk_frames() > 0) return header_.response_chunk_frames();
   const int64_t arrays = 1 + derivatives_;
   const int64_t budget = std::min<int64_t>(int64_t{1} << 20, limits_.max_message_bytes);
-  const int64_t value_bytes = wire::ValueBytes(response_encoding_);
-  const int64_t chunk_frames = header_.response_chunk_frames() > 0
-                                   ? header_.response_chunk_frames()
-                                   : std::max<int64_t>(1, (budget - kResponseFramingBytes) /
-                                                              (value_bytes * channels * arrays));
+  return std::max<int64_t>(1, (budget - kResponseFramingBytes) /
+                                  (wire::ValueBytes(response_encoding_) * channels() * arrays));
+}
+
+// The frames answered as they arrived, in responses of ChunkFrames() frames; with `all`, the
+// last frames too.
+void ClipSession::QueueAnswered(bool all) {
+  const int64_t channels = this->channels();
+  const int64_t chunk = ChunkFrames();
+  const int64_t have = static_cast<int64_t>(answered_.size()) / channels;
+  int64_t taken = 0;
+  while (have - taken >= chunk || (all && taken < have)) {
+    const int64_t count = std::min(chunk, have - taken);
+    v1::SmoothClipResponse& response = ready_.emplace_back();
+    v1::ClipFrames* out = response.mutable_frames();
+    out->set_first_frame(sent_frames_);
+    out->set_frame_count(count);
+    if (response_encoding_ != v1::SAMPLE_ENCODING_REPEATED_DOUBLE) {
+      out->set_raw_encoding(response_encoding_);
+    }
+    wire::WriteSamples(absl::MakeConstSpan(answered_.data() + taken * channels,
+                                           static_cast<size_t>(count * channels)),
+                       response_encoding_, {out->mutable_samples(), out->mutable_raw_samples()});
+    sent_frames_ += count;
+    taken += count;
+  }
+  answered_.erase(answered_.begin(), answered_.begin() + taken * channels);
+}
+
+// The next chunk of a clip smoothed whole, its input and output released up to its last frame.
+void ClipSession::NextFrames(v1::SmoothClipResponse& response) {
+  const int64_t channels = this->channels();
+  const int64_t chunk_frames = ChunkFrames();
   const double rate = header_.frame_rate();
-  v1::SmoothClipResponse response;
+  const int64_t first = sent_frames_;
+  const int64_t count = std::min(chunk_frames, frames_ - first);
+  response.Clear();
   v1::ClipFrames* out = response.mutable_frames();
   if (response_encoding_ != v1::SAMPLE_ENCODING_REPEATED_DOUBLE) {
     out->set_raw_encoding(response_encoding_);
   }
-  // Each chunk is gathered here, frame-major, then written in the response's encoding.
-  std::vector<double> samples;
-  std::vector<double> derivatives[2];
+  // The chunk is gathered frame-major, then written in the response's encoding.
+  std::vector<double>& samples = chunk_samples_;
+  std::vector<double>* derivatives = chunk_derivatives_;
   const wire::SampleFields derivative_fields[2] = {
       {out->mutable_velocity(), out->mutable_raw_velocity()},
       {out->mutable_acceleration(), out->mutable_raw_acceleration()}};
-  for (int64_t first = 0; first < frames_; first += chunk_frames) {
-    const int64_t count = std::min(chunk_frames, frames_ - first);
-    out->set_first_frame(first);
-    out->set_frame_count(count);
-    samples.assign(static_cast<size_t>(count * channels), 0.0);
-    for (int d = 0; d < derivatives_; ++d) {
-      derivatives[d].assign(static_cast<size_t>(count * channels), NAN);
-    }
-    for (auto& group : groups_) {
-      const int64_t width = group->width();
-      const std::vector<int64_t>& columns = group->plan.channels;
-      const OfflineResult& result = *group->result;
-      // A buffered group's whole output when there is one (the filter's frames, or a curve
-      // evaluated whole to wrap its rotations back), else this chunk's rows of the curve.
-      const FrameMatrix* whole = group->accumulator != nullptr ? nullptr
-                                 : result.output.size() > 0    ? &result.output
-                                 : group->wrapped.size() > 0   ? &group->wrapped
-                                                               : nullptr;
-      const FrameMatrix rows = whole == nullptr ? result.Rows(first, count, rate) : FrameMatrix();
-      const int64_t row0 = whole == nullptr ? 0 : first;
-      const FrameMatrix& values = whole == nullptr ? rows : *whole;
-      for (int d = 1; d <= group->filter().derivatives(group->plan.filter); ++d) {
-        const FrameMatrix dr = result.Rows(first, count, rate, d);
-        double* dst = derivatives[d - 1].data();
-        for (int64_t f = 0; f < count; ++f) {
-          for (int64_t k = 0; k < width; ++k) dst[f * channels + columns[k]] = dr(f, k);
-        }
-      }
-      double* dst = samples.data();
-      // The accumulator's rotation columns, wrapped back from their turn logs.
-      if (group->accumulator != nullptr) {
-        for (size_t r = 0; r < group->rotations.size(); ++r) {
-          const int64_t k = group->rotations[r];
-          const TurnLog& turns = group->turn_logs[r];
-          for (int64_t f = 0; f < count; ++f) {
-            dst[f * channels + columns[static_cast<size_t>(k)]] =
-                turns.Rewrap(first + f, values(row0 + f, k));
-          }
-        }
-      }
-      for (int64_t f = 0; f < count; ++f) {
-        const double* out = values.data() + (row0 + f) * width;
-        double* frame = dst + f * channels;
-        for (int64_t k = 0; k < width; ++k) {
-          const double after = out[k];
-          const bool rotation = group->is_rotation[static_cast<size_t>(k)];
-          MetricsAccumulator& metrics = group->metrics[static_cast<size_t>(k)];
-          if (group->accumulator != nullptr) {  // Rotation columns: written above.
-            if (!rotation) frame[columns[static_cast<size_t>(k)]] = after;
-            metrics.AddAfter(after);
-            continue;
-          }
-          frame[columns[static_cast<size_t>(k)]] = after;
-          if (rotation) continue;  // Wrapped back, its metrics taken before (Smooth).
-          const double before = group->input[static_cast<size_t>((first + f) * width + k)];
-          metrics.Add(before, after);
-          if (std::isnan(before) && std::isnan(after)) MarkUnfilled(*group, k, first + f);
-        }
-      }
-    }
-    wire::WriteSamples(samples, response_encoding_,
-                       {out->mutable_samples(), out->mutable_raw_samples()});
-    for (int d = 0; d < derivatives_; ++d) {
-      wire::WriteSamples(derivatives[d], response_encoding_, derivative_fields[d]);
-    }
-    if (!send(response)) return absl::CancelledError("client went away while frames were sent");
+  out->set_first_frame(first);
+  out->set_frame_count(count);
+  samples.assign(static_cast<size_t>(count * channels), 0.0);
+  for (int d = 0; d < derivatives_; ++d) {
+    derivatives[d].assign(static_cast<size_t>(count * channels), NAN);
   }
-  return absl::OkStatus();
+  for (auto& group : groups_) {
+    const int64_t width = group->width();
+    const std::vector<int64_t>& columns = group->plan.channels;
+    const OfflineResult& result = *group->result;
+    // A buffered group's whole output when there is one (the filter's frames, or a curve
+    // evaluated whole to wrap its rotations back), else this chunk's rows of the curve.
+    const FrameMatrix* whole = group->accumulator != nullptr ? nullptr
+                               : result.output.size() > 0    ? &result.output
+                               : group->wrapped.size() > 0   ? &group->wrapped
+                                                             : nullptr;
+    const FrameMatrix rows = whole == nullptr ? result.Rows(first, count, rate) : FrameMatrix();
+    const int64_t row0 = whole == nullptr ? 0 : first;
+    const FrameMatrix& values = whole == nullptr ? rows : *whole;
+    for (int d = 1; d <= group->filter().derivatives(group->plan.filter); ++d) {
+      const FrameMatrix dr = result.Rows(first, count, rate, d);
+      double* dst = derivatives[d - 1].data();
+      for (int64_t f = 0; f < count; ++f) {
+        for (int64_t k = 0; k < width; ++k) dst[f * channels + columns[k]] = dr(f, k);
+      }
+    }
+    double* dst = samples.data();
+    // The accumulator's rotation columns, wrapped back from their turn logs.
+    if (group->accumulator != nullptr) {
+      for (size_t r = 0; r < group->rotations.size(); ++r) {
+        const int64_t k = group->rotations[r];
+        const TurnLog& turns = group->turn_logs[r];
+        for (int64_t f = 0; f < count; ++f) {
+          dst[f * channels + columns[static_cast<size_t>(k)]] =
+              turns.Rewrap(first + f, values(row0 + f, k));
+        }
+      }
+    }
+    for (int64_t f = 0; f < count; ++f) {
+      const double* out = values.data() + (row0 + f) * width;
+      double* frame = dst + f * channels;
+      for (int64_t k = 0; k < width; ++k) {
+        const double after = out[k];
+        const bool rotation = group->is_rotation[static_cast<size_t>(k)];
+        MetricsAccumulator& metrics = group->metrics[static_cast<size_t>(k)];
+        if (group->accumulator != nullptr) {  // Rotation columns: written above.
+          if (!rotation) frame[columns[static_cast<size_t>(k)]] = after;
+          metrics.AddAfter(after);
+          continue;
+        }
+        frame[columns[static_cast<size_t>(k)]] = after;
+        if (rotation) continue;  // Wrapped back, its metrics taken before (Smooth).
+        const double before = group->input[static_cast<size_t>((first + f) * width + k)];
+        metrics.Add(before, after);
+        if (std::isnan(before) && std::isnan(after)) MarkUnfilled(*group, k, first + f);
+      }
+    }
+    // Up to this chunk's last frame, neither is read again.
+    const int64_t end = (first + count) * width;
+    if (!group->input.empty()) ReleasePages(group->input.data(), group->input.data() + end);
+    if (whole != nullptr) ReleasePages(whole->data(), whole->data() + end);
+  }
+  wire::WriteSamples(samples, response_encoding_,
+                     {out->mutable_samples(), out->mutable_raw_samples()});
+  for (int d = 0; d < derivatives_; ++d) {
+    wire::WriteSamples(derivatives[d], response_encoding_, derivative_fields[d]);
+  }
+  sent_frames_ += count;
 }
 
 v1::ClipSummary ClipSession::Summary() const {

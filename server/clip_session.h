@@ -5,6 +5,7 @@
 #define SMOOTHD_SERVER_CLIP_SESSION_H_
 
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -28,13 +29,24 @@ class ClipSession {
   ClipSession(const ClipSession&) = delete;
   ClipSession& operator=(const ClipSession&) = delete;
 
-  // Takes one request: the header first, then frame chunks.
+  // Takes one request: the header first, then frame chunks. A clip whose every filter runs
+  // causally (Filter::runs_causally) and has no rotation to unwrap is answered as its frames
+  // arrive: the responses for them wait in Next().
   absl::Status OnRequest(const v1::SmoothClipRequest& request);
 
-  // After the client's last request: smooths, then sends the frames in chunks and the summary.
-  // `send` returns false when the client is gone, which ends the work (CANCELLED).
-  // `cancelled`, when given, is asked between the filters' work: a call past its deadline, or
-  // cancelled, stops there (CANCELLED).
+  // After the client's last request: the checks on the whole clip, then the smoothing (the
+  // filters' work). `cancelled`, when given, is asked between the filters' work: a call past its
+  // deadline, or cancelled, stops there (CANCELLED).
+  absl::Status Complete(const std::function<bool()>& cancelled = nullptr);
+
+  // The next response to send, in order: the frames answered so far, then (once Complete has
+  // succeeded) the rest of the frames in chunks of about 1 MiB, then the summary. False when
+  // there is none yet, or none left (done()). The frames already given are released as they go.
+  bool Next(v1::SmoothClipResponse& response);
+  bool done() const { return summarized_; }
+
+  // Complete, then every response through `send`, which returns false when the client is gone
+  // (which ends the work: CANCELLED).
   using Sender = absl::FunctionRef<bool(const v1::SmoothClipResponse&)>;
   absl::Status Finish(Sender send, const std::function<bool()>& cancelled = nullptr);
 
@@ -48,8 +60,13 @@ class ClipSession {
 
   absl::Status OnHeader(const v1::ClipHeader& header);
   absl::Status OnFrames(const v1::FrameChunk& chunk);
+  void AnswerFrames(Group& group, const double* samples, int64_t count, double* out);
+  static void CloseGap(Group& group, size_t column, int64_t end);
+  absl::Status CheckChannels(const Group& group) const;
   absl::Status Smooth(Group& group);
-  absl::Status SendFrames(Sender send);
+  int64_t ChunkFrames() const;
+  void NextFrames(v1::SmoothClipResponse& response);
+  void QueueAnswered(bool all);
   static void MarkUnfilled(Group& group, int64_t column, int64_t frame);
   v1::ClipSummary Summary() const;
 
@@ -68,6 +85,15 @@ class ClipSession {
   // How the frames go back: the header's response_encoding, else the first chunk's.
   v1::SampleEncoding response_encoding_ = v1::SAMPLE_ENCODING_UNSPECIFIED;
   std::vector<double> decoded_;  // A raw chunk's samples, decoded; reused chunk after chunk.
+  // Answered as the frames arrive (every group's filter runs causally): the frames filtered
+  // and not yet in a response (frame-major, every channel), and the responses made of them.
+  bool answers_early_ = false;
+  std::vector<double> answered_;
+  std::deque<v1::SmoothClipResponse> ready_;
+  bool completed_ = false;   // Complete succeeded.
+  int64_t sent_frames_ = 0;  // Frames in the responses given so far.
+  bool summarized_ = false;  // The summary was given.
+  std::vector<double> chunk_samples_, chunk_derivatives_[2];  // NextFrames' chunk, gathered.
 };
 
 }  // namespace smoothd::server

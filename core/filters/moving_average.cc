@@ -134,14 +134,19 @@ absl::Status ValidateMovingAverageParams(const MovingAverageParams& params) {
   return absl::OkStatus();
 }
 
+absl::Status CheckMovingAverageWindow(const MovingAverageParams& params, int64_t frames) {
+  if (params.window > frames) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "moving_average.window = %d: exceeds the clip's %d frames", params.window, frames));
+  }
+  return absl::OkStatus();
+}
+
 absl::StatusOr<FrameMatrix> FilterMovingAverage(const ClipView& clip,
                                                 const MovingAverageParams& params) {
   if (absl::Status s = ValidateMovingAverageParams(params); !s.ok()) return s;
   if (absl::Status s = ValidateClip(clip); !s.ok()) return s;
-  if (params.window > clip.frames) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "moving_average.window = %d: exceeds the clip's %d frames", params.window, clip.frames));
-  }
+  if (absl::Status s = CheckMovingAverageWindow(params, clip.frames); !s.ok()) return s;
   if (params.convention == MovingAverageConvention::kPaper) {
     FrameMatrix out = clip.matrix();
     PaperInPlace(out.data(), clip.frames, clip.channels, params);

@@ -43,6 +43,9 @@ const ParamTable<MovingAverageParams>& MovingAverageParamTable();
 // clip length.
 absl::Status ValidateMovingAverageParams(const MovingAverageParams& params);
 
+// A clip of `frames` frames is long enough for the window.
+absl::Status CheckMovingAverageWindow(const MovingAverageParams& params, int64_t frames);
+
 // Smooths every channel of the clip. NaN samples are left out of the averages they fall in
 // (MATLAB's 'omitnan'); an output sample whose whole window is NaN is NaN. window > frames is
 // an error.

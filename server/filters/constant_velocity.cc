@@ -47,6 +47,11 @@ class ConstantVelocity final
     return FramesResult(std::move(fit->position));
   }
 
+  // Forward only, the clip is filtered as a stream is; else smoothed back from its end.
+  bool runs_causally(const ResolvedFilter& filter) const override {
+    return Of(filter).forward_only;
+  }
+
   absl::StatusOr<std::unique_ptr<ChannelStream>> Stream(const ResolvedFilter& filter,
                                                         double frame_rate) const override {
     return MakeStream<ConstantVelocityCodec>(

@@ -165,6 +165,11 @@ class Filter {
   // The filter over a whole clip (the group's channels).
   virtual absl::StatusOr<OfflineResult> Run(const ResolvedFilter& filter,
                                             const ClipView& clip) const = 0;
+  // Whether Run, with these parameters, is Stream's filter run frame by frame from the clip's
+  // first frame (a causal filter, offline as in streams): then SmoothClip answers a clip's
+  // frames as they arrive. filter_registry_test checks, filter by filter, that the two give the
+  // same bits.
+  virtual bool runs_causally(const ResolvedFilter& /*filter*/) const { return false; }
 
   // StreamFilter (streams() only): whether the filter needs the frame rate, and one channel's
   // filter at `frame_rate` (0 when not known).

@@ -31,6 +31,8 @@ class KalmanFilter final : public TypedFilter<v1::Kalman, KalmanParams> {
     return FramesResult(FilterKalman(clip, Of(filter)));
   }
 
+  bool runs_causally(const ResolvedFilter&) const override { return true; }
+
   absl::StatusOr<std::unique_ptr<ChannelStream>> Stream(const ResolvedFilter& filter,
                                                         double /*frame_rate*/) const override {
     return MakeStream<KalmanCodec>(ScalarKalman::Create(Of(filter)));

@@ -32,9 +32,20 @@ class MovingAverageFilter final : public TypedFilter<v1::MovingAverage, MovingAv
 
   absl::string_view gap_fill(const ResolvedFilter&) const override { return "window"; }
 
+  // Checked here too, for a clip answered as it arrives (runs_causally), which Run never sees.
+  absl::Status Prepare(ResolvedFilter& filter, const ClipShape& clip) const override {
+    return clip.frames > 0 ? CheckMovingAverageWindow(Of(filter), clip.frames) : absl::OkStatus();
+  }
+
   absl::StatusOr<OfflineResult> Run(const ResolvedFilter& filter,
                                     const ClipView& clip) const override {
     return FramesResult(FilterMovingAverage(clip, Of(filter)));
+  }
+
+  // A trailing textbook window is a stream's; a centered or the paper's in-place one is not.
+  bool runs_causally(const ResolvedFilter& filter) const override {
+    return Of(filter).type == MovingAverageWindow::kTrailing &&
+           Of(filter).convention == MovingAverageConvention::kTextbook;
   }
 
   absl::StatusOr<std::unique_ptr<ChannelStream>> Stream(const ResolvedFilter& filter,

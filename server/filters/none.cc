@@ -37,6 +37,8 @@ class NoFilter final : public TypedFilter<v1::NoFilter, NoFilterParams> {
     return FramesResult(FrameMatrix(clip.matrix()));
   }
 
+  bool runs_causally(const ResolvedFilter&) const override { return true; }
+
   absl::StatusOr<std::unique_ptr<ChannelStream>> Stream(const ResolvedFilter&,
                                                         double /*frame_rate*/) const override {
     return MakeStream<PassThroughCodec>(absl::StatusOr<PassThrough>(PassThrough{}));

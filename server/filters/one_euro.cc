@@ -35,6 +35,8 @@ class OneEuro final : public TypedFilter<v1::OneEuro, OneEuroParams> {
     return FramesResult(FilterOneEuro(clip, Of(filter)));
   }
 
+  bool runs_causally(const ResolvedFilter&) const override { return true; }
+
   absl::StatusOr<std::unique_ptr<ChannelStream>> Stream(const ResolvedFilter& filter,
                                                         double frame_rate) const override {
     return MakeStream<OneEuroCodec>(OneEuroFilter::Create(Of(filter), frame_rate));

@@ -2,6 +2,8 @@
 // reading its message with core's parameter table. The proto, the tables and the descriptors
 // are written apart; these tests are what keeps them one: a field without a row, a row without
 // a field, an enum value without a choice, a FilterSpec field without a descriptor all fail here.
+#include <cmath>
+#include <cstring>
 #include <set>
 #include <string>
 #include <vector>
@@ -10,6 +12,7 @@
 #include "gtest/gtest.h"
 #include "server/filters/proto_params.h"
 #include "server/filters/registry.h"
+#include "server/offline_filter.h"
 
 namespace smoothd::server {
 namespace {
@@ -108,6 +111,72 @@ TEST(FilterRegistryTest, ResolvesEachFilterToItsOwnDescriptor) {
                              "kalman, one_euro, constant_velocity) here"));
     }
   }
+}
+
+// SmoothClip answers a causal filter's frames as they arrive, running the filter's Stream on
+// them (server/clip_session.cc); that is only right where Run gives the same bits. Checked on
+// a clip with noise, a gap in the middle and one at the start, for each filter and variant
+// that says it runs causally; and those are the ones expected (the causal filters).
+TEST(FilterRegistryTest, ACausalRunIsItsStreamBitForBit) {
+  const int64_t frames = 400, channels = 3;
+  const double rate = 120.0;
+  std::vector<double> samples(static_cast<size_t>(frames * channels));
+  for (int64_t f = 0; f < frames; ++f) {
+    for (int64_t c = 0; c < channels; ++c) {
+      const double t = static_cast<double>(f) / rate;
+      samples[static_cast<size_t>(f * channels + c)] =
+          std::sin(2.0 * M_PI * (0.7 + c) * t) + 0.05 * std::sin(977.0 * t * (c + 1));
+    }
+  }
+  for (int64_t f = 100; f < 130; ++f) samples[static_cast<size_t>(f * channels + 1)] = NAN;
+  for (int64_t f = 0; f < 5; ++f) samples[static_cast<size_t>(f * channels + 2)] = NAN;
+  const ClipView clip{samples, frames, channels, rate};
+
+  std::vector<v1::FilterSpec> specs;
+  for (const Filter* filter : Filters()) {
+    v1::FilterSpec spec;
+    spec.GetReflection()->MutableMessage(&spec, &filter->field());
+    if (filter->name() == "bspline") spec.mutable_bspline()->set_control_points(10);
+    specs.push_back(spec);
+  }
+  v1::FilterSpec trailing;
+  trailing.mutable_moving_average()->set_window(5);
+  trailing.mutable_moving_average()->set_type(v1::WINDOW_TYPE_TRAILING);
+  specs.push_back(trailing);
+  v1::FilterSpec trailing_paper = trailing;
+  trailing_paper.mutable_moving_average()->set_convention(v1::CONVENTION_PAPER);
+  specs.push_back(trailing_paper);
+  v1::FilterSpec forward;
+  forward.mutable_constant_velocity()->set_forward_only(true);
+  specs.push_back(forward);
+
+  std::set<std::string> causal;
+  for (const v1::FilterSpec& spec : specs) {
+    absl::StatusOr<ResolvedFilter> resolved = ResolveFilter(spec, FilterUse::kOffline, "f");
+    ASSERT_TRUE(resolved.ok()) << spec.ShortDebugString() << ": " << resolved.status();
+    const Filter& filter = FilterOf(*resolved);
+    if (!filter.runs_causally(*resolved)) continue;
+    causal.insert(spec.ShortDebugString());
+    absl::StatusOr<OfflineResult> run = RunOffline(*resolved, clip, "f.");
+    ASSERT_TRUE(run.ok()) << run.status();
+    ASSERT_EQ(run->output.size(), frames * channels);
+    for (int64_t c = 0; c < channels; ++c) {
+      absl::StatusOr<std::unique_ptr<ChannelStream>> stream = filter.Stream(*resolved, rate);
+      ASSERT_TRUE(stream.ok()) << stream.status();
+      for (int64_t f = 0; f < frames; ++f) {
+        const double y =
+            (*stream)->Filter(samples[static_cast<size_t>(f * channels + c)], FrameTime(f, rate));
+        const double offline = run->output(f, c);
+        ASSERT_EQ(std::memcmp(&y, &offline, sizeof y), 0)
+            << spec.ShortDebugString() << " frame " << f << " channel " << c << ": stream " << y
+            << ", Run " << offline;
+      }
+    }
+  }
+  EXPECT_EQ(causal,
+            (std::set<std::string>{"none { }", "kalman { }", "one_euro { }",
+                                   "moving_average { window: 5 type: WINDOW_TYPE_TRAILING }",
+                                   "constant_velocity { forward_only: true }"}));
 }
 
 }  // namespace

@@ -35,7 +35,8 @@ struct ClipSession::Group {
   std::unique_ptr<ClipAccumulator> accumulator;
   std::vector<double> input;
   std::vector<int64_t> rotations;  // Columns unwrapped before smoothing, wrapped back after.
-  // With the accumulator: per entry of `rotations`, its unwrapping as the frames arrived.
+  // With the accumulator, or answered as the frames arrive: per entry of `rotations`, its
+  // unwrapping as the frames arrived.
   std::vector<TurnLog> turn_logs;
   std::vector<bool> is_rotation;            // Per column: listed in `rotations`.
   std::vector<MetricsAccumulator> metrics;  // Per channel of the group.
@@ -46,6 +47,7 @@ struct ClipSession::Group {
   // Answered as the frames arrive: per column, its filter, and the gap it is in (the gap's
   // first frame, -1 when in none) and whether the filter has filled it so far.
   std::vector<std::unique_ptr<ChannelStream>> streams;
+  std::vector<int64_t> rotation_of;  // Per column: its entry of `rotations`, or -1.
   std::vector<int64_t> gap_first;
   std::vector<bool> gap_filled;
 };
@@ -154,10 +156,16 @@ absl::Status ClipSession::OnHeader(const v1::ClipHeader& header) {
     groups_.push_back(std::move(group));
   }
   answers_early_ = std::all_of(groups_.begin(), groups_.end(), [](const auto& group) {
-    return group->filter().runs_causally(group->plan.filter) && group->rotations.empty();
+    return group->filter().runs_causally(group->plan.filter);
   });
   if (answers_early_) {
     for (auto& group : groups_) {
+      holds_answers_ = holds_answers_ || !group->rotations.empty();
+      group->turn_logs.resize(group->rotations.size());
+      group->rotation_of.assign(static_cast<size_t>(group->width()), -1);
+      for (size_t r = 0; r < group->rotations.size(); ++r) {
+        group->rotation_of[static_cast<size_t>(group->rotations[r])] = static_cast<int64_t>(r);
+      }
       for (int64_t k = 0; k < group->width(); ++k) {
         absl::StatusOr<std::unique_ptr<ChannelStream>> stream =
             group->filter().Stream(group->plan.filter, header.frame_rate());
@@ -170,6 +178,9 @@ absl::Status ClipSession::OnHeader(const v1::ClipHeader& header) {
       group->result->reports.resize(static_cast<size_t>(group->width()));
       const std::string gap_fill(group->filter().gap_fill(group->plan.filter));
       for (v1::ChannelResult& report : group->result->reports) report.set_gap_fill(gap_fill);
+      for (int64_t k : group->rotations) {
+        group->result->reports[static_cast<size_t>(k)].set_unwrapped(true);
+      }
     }
   }
   if (header.response_chunk_frames() > 0) {
@@ -241,7 +252,7 @@ absl::Status ClipSession::OnFrames(const v1::FrameChunk& chunk) {
     answered_.resize(at + static_cast<size_t>(values));
     for (auto& group : groups_) AnswerFrames(*group, samples, count, answered_.data() + at);
     frames_ += count;
-    QueueAnswered(false);
+    if (!holds_answers_) QueueAnswered();
     return absl::OkStatus();
   }
   std::vector<double> gathered;
@@ -297,7 +308,10 @@ void ClipSession::AnswerFrames(Group& group, const double* samples, int64_t coun
     const double* in = samples + f * channels;
     double* o = out + f * channels;
     for (size_t k = 0; k < columns.size(); ++k) {
-      const double x = in[columns[k]];
+      const int64_t r = group.rotation_of[k];  // Unwrapped as it arrives; wrapped back as sent.
+      const double x = r < 0
+                           ? in[columns[k]]
+                           : group.turn_logs[static_cast<size_t>(r)].Unwrap(frame, in[columns[k]]);
       const double y = group.streams[k]->Filter(x, t);
       o[columns[k]] = y;
       group.metrics[k].Add(x, y);
@@ -421,7 +435,6 @@ absl::Status ClipSession::Complete(const std::function<bool()>& cancelled) {
       return s;
     }
   }
-  if (answers_early_) QueueAnswered(true);
   completed_ = true;
   return absl::OkStatus();
 }
@@ -433,8 +446,15 @@ bool ClipSession::Next(v1::SmoothClipResponse& response) {
     return true;
   }
   if (!completed_ || summarized_) return false;
-  if (sent_frames_ < frames_) {  // Answered early, every frame is in ready_.
-    NextFrames(response);
+  if (sent_frames_ < frames_) {
+    if (answers_early_) {
+      AnsweredChunk(std::min(ChunkFrames(), frames_ - sent_frames_), response);
+      // The frames sent are not read again.
+      ReleasePages(answered_.data(),
+                   answered_.data() + (sent_frames_ - answered_first_) * channels());
+    } else {
+      NextFrames(response);
+    }
     return true;
   }
   response.Clear();
@@ -475,29 +495,48 @@ int64_t ClipSession::ChunkFrames() const {
                                   (wire::ValueBytes(response_encoding_) * channels() * arrays));
 }
 
-// The frames answered as they arrived, in responses of ChunkFrames() frames; with `all`, the
-// last frames too.
-void ClipSession::QueueAnswered(bool all) {
+// The frames answered as they arrived, while they still do: a response each ChunkFrames().
+void ClipSession::QueueAnswered() {
   const int64_t channels = this->channels();
   const int64_t chunk = ChunkFrames();
-  const int64_t have = static_cast<int64_t>(answered_.size()) / channels;
-  int64_t taken = 0;
-  while (have - taken >= chunk || (all && taken < have)) {
-    const int64_t count = std::min(chunk, have - taken);
-    v1::SmoothClipResponse& response = ready_.emplace_back();
-    v1::ClipFrames* out = response.mutable_frames();
-    out->set_first_frame(sent_frames_);
-    out->set_frame_count(count);
-    if (response_encoding_ != v1::SAMPLE_ENCODING_REPEATED_DOUBLE) {
-      out->set_raw_encoding(response_encoding_);
-    }
-    wire::WriteSamples(absl::MakeConstSpan(answered_.data() + taken * channels,
-                                           static_cast<size_t>(count * channels)),
-                       response_encoding_, {out->mutable_samples(), out->mutable_raw_samples()});
-    sent_frames_ += count;
-    taken += count;
+  while (answered_first_ + static_cast<int64_t>(answered_.size()) / channels - sent_frames_ >=
+         chunk) {
+    AnsweredChunk(chunk, ready_.emplace_back());
   }
-  answered_.erase(answered_.begin(), answered_.begin() + taken * channels);
+  answered_.erase(answered_.begin(),
+                  answered_.begin() + (sent_frames_ - answered_first_) * channels);
+  answered_first_ = sent_frames_;
+}
+
+// The next `count` answered frames as a response, their rotation columns wrapped back.
+void ClipSession::AnsweredChunk(int64_t count, v1::SmoothClipResponse& response) {
+  const int64_t channels = this->channels();
+  absl::Span<const double> frames =
+      absl::MakeConstSpan(answered_.data() + (sent_frames_ - answered_first_) * channels,
+                          static_cast<size_t>(count * channels));
+  if (holds_answers_) {
+    chunk_samples_.assign(frames.begin(), frames.end());
+    for (const auto& group : groups_) {
+      for (size_t r = 0; r < group->rotations.size(); ++r) {
+        const int64_t c = group->plan.channels[static_cast<size_t>(group->rotations[r])];
+        for (int64_t f = 0; f < count; ++f) {
+          double& y = chunk_samples_[static_cast<size_t>(f * channels + c)];
+          y = group->turn_logs[r].Rewrap(sent_frames_ + f, y);
+        }
+      }
+    }
+    frames = chunk_samples_;
+  }
+  response.Clear();
+  v1::ClipFrames* out = response.mutable_frames();
+  out->set_first_frame(sent_frames_);
+  out->set_frame_count(count);
+  if (response_encoding_ != v1::SAMPLE_ENCODING_REPEATED_DOUBLE) {
+    out->set_raw_encoding(response_encoding_);
+  }
+  wire::WriteSamples(frames, response_encoding_,
+                     {out->mutable_samples(), out->mutable_raw_samples()});
+  sent_frames_ += count;
 }
 
 // The next chunk of a clip smoothed whole, its input and output released up to its last frame.

@@ -30,8 +30,9 @@ class ClipSession {
   ClipSession& operator=(const ClipSession&) = delete;
 
   // Takes one request: the header first, then frame chunks. A clip whose every filter runs
-  // causally (Filter::runs_causally) and has no rotation to unwrap is answered as its frames
-  // arrive: the responses for them wait in Next().
+  // causally (Filter::runs_causally) is filtered as its frames arrive and, unless it has
+  // rotation channels to wrap back (their convention is known only from the whole channel),
+  // answered as they arrive: the responses for them wait in Next().
   absl::Status OnRequest(const v1::SmoothClipRequest& request);
 
   // After the client's last request: the checks on the whole clip, then the smoothing (the
@@ -66,7 +67,8 @@ class ClipSession {
   absl::Status Smooth(Group& group);
   int64_t ChunkFrames() const;
   void NextFrames(v1::SmoothClipResponse& response);
-  void QueueAnswered(bool all);
+  void QueueAnswered();
+  void AnsweredChunk(int64_t count, v1::SmoothClipResponse& response);
   static void MarkUnfilled(Group& group, int64_t column, int64_t frame);
   v1::ClipSummary Summary() const;
 
@@ -86,9 +88,13 @@ class ClipSession {
   v1::SampleEncoding response_encoding_ = v1::SAMPLE_ENCODING_UNSPECIFIED;
   std::vector<double> decoded_;  // A raw chunk's samples, decoded; reused chunk after chunk.
   // Answered as the frames arrive (every group's filter runs causally): the frames filtered
-  // and not yet in a response (frame-major, every channel), and the responses made of them.
+  // (frame-major, every channel, from frame answered_first_) and the responses made of them.
+  // A clip with rotations to wrap back holds its answers until it is complete (the wrap's
+  // convention is the whole channel's), then sends them as Next() is asked.
   bool answers_early_ = false;
+  bool holds_answers_ = false;
   std::vector<double> answered_;
+  int64_t answered_first_ = 0;
   std::deque<v1::SmoothClipResponse> ready_;
   bool completed_ = false;   // Complete succeeded.
   int64_t sent_frames_ = 0;  // Frames in the responses given so far.

@@ -1,9 +1,14 @@
 #include "server/service.h"
 
+#include <algorithm>
 #include <chrono>
+#include <deque>
 #include <functional>
+#include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
+#include <utility>
 
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
@@ -115,28 +120,183 @@ class SmoothdService::Call {
   std::optional<Watchdog::Watch> watch_;
 };
 
-grpc::Status SmoothdService::SmoothClip(
-    grpc::ServerContext* context,
-    grpc::ServerReaderWriter<v1::SmoothClipResponse, v1::SmoothClipRequest>* stream) {
-  ClipSession session(limits_);
-  Call call(*this, context, "SmoothClip", session);
-  if (!call.refusal().ok()) return call.End(call.refusal());
-  // Header, then chunks, until the client half-closes.
-  v1::SmoothClipRequest request;
-  while (stream->Read(&request)) {
-    call.watch().Progress();
-    if (absl::Status s = session.OnRequest(request); !s.ok()) return call.End(ToGrpcStatus(s));
+// SmoothClip, top to bottom: the header and the chunks, each handed to the worker pool as it
+// is read while the next is read (no thread held while the client uploads, and gRPC's own
+// threads never do a clip's work); a clip answered as it arrives (ClipSession) has its
+// responses written meanwhile, however many wait, so that a client that reads only after its
+// last write cannot deadlock against flow control. After the half-close the fit runs on a
+// thread of its own (it may take seconds, and must not hold the pool), then the rest of the
+// responses are made on the pool, at most kQueued ahead of the writes, so that a client that
+// does not read holds the call where it is; then the summary and the status. One task of a
+// call at a time, so its session needs no lock; the reactor's state is under mu_, and what it
+// decides (read, write, work, finish) is started outside it.
+class SmoothdService::ClipReactor final
+    : public grpc::ServerBidiReactor<v1::SmoothClipRequest, v1::SmoothClipResponse> {
+ public:
+  ClipReactor(SmoothdService& service, grpc::CallbackServerContext* context)
+      : service_(service),
+        context_(context),
+        session_(service.limits_),
+        call_(service, context, "SmoothClip", session_) {
+    if (!call_.refusal().ok()) {
+      finished_ = true;
+      Finish(call_.End(call_.refusal()));
+      return;
+    }
+    reading_ = true;
+    StartRead(&incoming_);
   }
-  if (call.watch().timed_out() || Ended(*context)) return call.End(grpc::Status::CANCELLED);
-  // Then the smoothed frames and the summary.
-  absl::Status s = session.Finish(
-      [&](const v1::SmoothClipResponse& response) {
-        const bool written = !context->IsCancelled() && stream->Write(response);
-        call.watch().Progress();
-        return written;
-      },
-      [&] { return context->IsCancelled(); });
-  return call.End(ToGrpcStatus(s));
+
+  void OnReadDone(bool ok) override {
+    std::unique_lock<std::mutex> lock(mu_);
+    reading_ = false;
+    if (ok) {
+      call_.watch().Progress();
+      read_ready_ = true;
+    } else {  // The client half-closed, or the call ended under it.
+      uploaded_ = true;
+    }
+    Advance(lock);
+  }
+
+  void OnWriteDone(bool ok) override {
+    std::unique_lock<std::mutex> lock(mu_);
+    writing_ = false;
+    call_.watch().Progress();
+    if (ok) {
+      queue_.pop_front();
+    } else {
+      gone_ = true;
+    }
+    Advance(lock);
+  }
+
+  void OnCancel() override {
+    std::unique_lock<std::mutex> lock(mu_);
+    gone_ = true;
+    Advance(lock);
+  }
+
+  void OnDone() override { delete this; }
+
+ private:
+  static constexpr size_t kQueued = 2;  // Responses of about 1 MiB made ahead of the writes.
+
+  enum class Work { kNone, kRequest, kComplete, kResponses };
+
+  // Decides, under the lock, what comes next; starts it after. Finish comes last: the reactor
+  // may be gone once it is called.
+  void Advance(std::unique_lock<std::mutex>& lock) {
+    if (finished_) return;
+    Work work = Work::kNone;
+    bool read = false;
+    const v1::SmoothClipResponse* write = nullptr;
+    std::optional<grpc::Status> finish;
+    const bool failed = gone_ || error_.has_value();
+    if (!working_ && !failed) {
+      if (read_ready_) {  // The next request to the pool, and the one after it read meanwhile.
+        read_ready_ = false;
+        std::swap(incoming_, request_);
+        work = Work::kRequest;
+        read = !uploaded_;
+      } else if (uploaded_ && !completing_) {
+        if (call_.watch().timed_out() || Ended(*context_)) {
+          error_ = grpc::Status::CANCELLED;
+        } else {
+          completing_ = true;
+          work = Work::kComplete;
+        }
+      } else if (completed_ && !session_done_ && queue_.size() < kQueued) {
+        work = Work::kResponses;
+      }
+    }
+    if (work != Work::kNone) working_ = true;
+    if (read) reading_ = true;
+    if (!writing_ && !queue_.empty() && !gone_ && !error_.has_value()) {
+      writing_ = true;
+      write = &queue_.front();  // A deque keeps its elements where they are.
+    }
+    if (!working_ && !writing_) {
+      if (gone_ || error_.has_value()) {
+        finish = error_.value_or(grpc::Status(grpc::StatusCode::CANCELLED, "client went away"));
+      } else if (session_done_ && queue_.empty()) {
+        finish = grpc::Status::OK;
+      }
+    }
+    if (finish.has_value()) finished_ = true;
+    lock.unlock();
+    if (read) StartRead(&incoming_);
+    if (write != nullptr) StartWrite(write);
+    switch (work) {
+      case Work::kNone:
+        break;
+      case Work::kRequest:
+        service_.workers_.Post([this] { TakeRequest(); });
+        break;
+      case Work::kComplete:
+        // The fit holds a thread while it computes (never while it waits for the client).
+        std::thread([this] { CompleteClip(); }).detach();
+        break;
+      case Work::kResponses:
+        service_.workers_.Post([this] { MakeResponses(); });
+        break;
+    }
+    if (finish.has_value()) Finish(call_.End(*std::move(finish)));
+  }
+
+  // The work, one task at a time. Each ends under the lock, handing over what it made.
+  void TakeRequest() {
+    const absl::Status s = session_.OnRequest(request_);
+    std::deque<v1::SmoothClipResponse> made;
+    for (v1::SmoothClipResponse r; s.ok() && session_.Next(r);) made.push_back(std::move(r));
+    Done(s, made);
+  }
+  void CompleteClip() {
+    const absl::Status s = session_.Complete([this] { return context_->IsCancelled(); });
+    std::deque<v1::SmoothClipResponse> none;
+    Done(s, none, /*completed=*/s.ok());
+  }
+  void MakeResponses() {
+    size_t room;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      room = kQueued - std::min(kQueued, queue_.size());
+    }
+    std::deque<v1::SmoothClipResponse> made;
+    for (v1::SmoothClipResponse r; made.size() < std::max<size_t>(room, 1) && session_.Next(r);) {
+      made.push_back(std::move(r));
+    }
+    Done(absl::OkStatus(), made);
+  }
+  void Done(const absl::Status& s, std::deque<v1::SmoothClipResponse>& made,
+            bool completed = false) {
+    std::unique_lock<std::mutex> lock(mu_);
+    working_ = false;
+    if (!s.ok() && !error_.has_value()) error_ = ToGrpcStatus(s);
+    if (completed) completed_ = true;
+    session_done_ = session_.done();
+    for (v1::SmoothClipResponse& r : made) queue_.push_back(std::move(r));
+    Advance(lock);
+  }
+
+  SmoothdService& service_;
+  grpc::CallbackServerContext* const context_;
+  ClipSession session_;
+  Call call_;                       // After the session, whose sizes it logs.
+  v1::SmoothClipRequest incoming_;  // Being read.
+  v1::SmoothClipRequest request_;   // Being taken by the session.
+
+  std::mutex mu_;
+  bool reading_ = false, read_ready_ = false, uploaded_ = false;
+  bool working_ = false, completing_ = false, completed_ = false, session_done_ = false;
+  bool writing_ = false, gone_ = false, finished_ = false;
+  std::optional<grpc::Status> error_;
+  std::deque<v1::SmoothClipResponse> queue_;  // The front is being written when writing_.
+};
+
+grpc::ServerBidiReactor<v1::SmoothClipRequest, v1::SmoothClipResponse>* SmoothdService::SmoothClip(
+    grpc::CallbackServerContext* context) {
+  return new ClipReactor(*this, context);
 }
 
 // StreamFilter, top to bottom: the config, then each request answered before the next is read

@@ -12,14 +12,16 @@
 #include "grpcpp/grpcpp.h"
 #include "server/limits.h"
 #include "server/watchdog.h"
+#include "server/worker_pool.h"
 #include "smoothd/v1/smoothd.grpc.pb.h"
 
 namespace smoothd::server {
 
-// StreamFilter runs on gRPC's callback API (a reactor a stream, no thread held while it waits
-// for its client); SmoothClip and GetCapabilities on the synchronous one.
+// SmoothClip and StreamFilter run on gRPC's callback API (a reactor a call, no thread held
+// while it waits for its client); GetCapabilities on the synchronous one.
 class SmoothdService final
-    : public v1::Smoothd::WithCallbackMethod_StreamFilter<v1::Smoothd::Service> {
+    : public v1::Smoothd::WithCallbackMethod_SmoothClip<
+          v1::Smoothd::WithCallbackMethod_StreamFilter<v1::Smoothd::Service>> {
  public:
   explicit SmoothdService(const ServerLimits& limits, bool log_rpcs = true,
                           std::vector<std::string> tokens = {})
@@ -28,9 +30,8 @@ class SmoothdService final
         tokens_(std::move(tokens)),
         watchdog_(limits.idle_timeout) {}
 
-  grpc::Status SmoothClip(
-      grpc::ServerContext* context,
-      grpc::ServerReaderWriter<v1::SmoothClipResponse, v1::SmoothClipRequest>* stream) override;
+  grpc::ServerBidiReactor<v1::SmoothClipRequest, v1::SmoothClipResponse>* SmoothClip(
+      grpc::CallbackServerContext* context) override;
   grpc::ServerBidiReactor<v1::StreamFilterRequest, v1::StreamFilterResponse>* StreamFilter(
       grpc::CallbackServerContext* context) override;
   grpc::Status GetCapabilities(grpc::ServerContext* context,
@@ -46,6 +47,7 @@ class SmoothdService final
   class StreamSlot;                 // Holds one of max_concurrent_streams while a call runs.
   class Call;                       // What every streaming call does around its work.
   class StreamReactor;              // One StreamFilter call.
+  class ClipReactor;                // One SmoothClip call.
   grpc::Status IdleStatus() const;  // What the log says of a call the watchdog ended.
 
   const ServerLimits limits_;
@@ -54,6 +56,7 @@ class SmoothdService final
   Watchdog watchdog_;
   std::atomic<bool> draining_{false};
   std::atomic<int64_t> active_{0};
+  WorkerPool workers_{0};  // SmoothClip's work on its chunks and responses; one thread a core.
 };
 
 }  // namespace smoothd::server

@@ -259,7 +259,12 @@ TEST_F(LimitsTest, UndeclaredClipGrowingOverMaxClipSamples) {
   EXPECT_EQ(call.status.error_message(),
             "frames (chunk 6): 12000 frames x 2 channels exceed the server's limit of 20000 "
             "samples a clip");
-  EXPECT_TRUE(call.responses.empty());
+  // `none` answers a clip's frames as they arrive (it runs causally): what came before the
+  // error, if anything, is the clip's first frames unchanged, and no summary.
+  EXPECT_FALSE(call.has_summary());
+  const std::vector<double> answered = call.samples();
+  ASSERT_LE(answered.size(), size_t{10000 * 2});
+  EXPECT_TRUE(BitwiseEqual(answered, Samples(clip).subspan(0, answered.size())));
   ExpectNextCallsSucceed(stub());
 }
 

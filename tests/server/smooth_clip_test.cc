@@ -10,6 +10,7 @@
 
 #include "core/filters/kalman.h"
 #include "core/filters/moving_average.h"
+#include "core/signal/angles.h"
 #include "core/signal/metrics.h"
 #include "core/spline/bspline_fit.h"
 #include "google/protobuf/io/coded_stream.h"
@@ -203,6 +204,97 @@ TEST_F(SmoothClipTest, KalmanEqualsCoreForBothConventions) {
     EXPECT_TRUE(BitwiseEqual(call.samples(), Samples(*want)));
     ExpectSummaryMatchesCore(call, in, *want, "kalman");
   }
+}
+
+// A causal filter's clip is answered as it arrives: with half of it sent (and the call still
+// open), the first chunks come back, each equal to core's Kalman over the whole clip (a causal
+// filter's first frames do not depend on the later ones); once all of it is in, every frame
+// does, and the gaps are reported as the buffered path reports them (the leading one, before
+// any valid sample, left unfilled: the filter's output is NaN there).
+TEST_F(SmoothClipTest, ACausalClipIsAnsweredWhileLaterFramesStillArrive) {
+  const int64_t frames = 1000, channels = 2;
+  FrameMatrix in = NoisyClip(frames, channels);
+  for (int64_t f = 0; f < 10; ++f) in(f, 1) = NAN;
+  for (int64_t f = 300; f < 350; ++f) in(f, 1) = NAN;
+  absl::StatusOr<FrameMatrix> want = FilterKalman(ClipView::Of(in, kRate), KalmanParams{});
+  ASSERT_TRUE(want.ok()) << want.status();
+  v1::ClipHeader header = SimpleHeader(channels, KalmanSpec(), frames);
+  header.set_response_chunk_frames(100);
+  const std::vector<v1::SmoothClipRequest> requests =
+      ClipRequests(header, absl::MakeConstSpan(in.data(), static_cast<size_t>(in.size())), 50);
+  ASSERT_EQ(requests.size(), 21u);  // The header and 20 chunks of 50 frames.
+
+  grpc::ClientContext context;
+  SetDeadline(context);
+  auto stream = stub().SmoothClip(&context);
+  for (size_t i = 0; i < 11; ++i) ASSERT_TRUE(stream->Write(requests[i]));  // Frames 0-499.
+  ClipCall call;
+  v1::SmoothClipResponse response;
+  for (int64_t first = 0; first < 500; first += 100) {  // Before any later frame is sent.
+    ASSERT_TRUE(stream->Read(&response));
+    ASSERT_TRUE(response.has_frames());
+    EXPECT_EQ(response.frames().first_frame(), first);
+    EXPECT_EQ(response.frames().frame_count(), 100);
+    call.responses.push_back(response);
+  }
+  EXPECT_TRUE(BitwiseEqual(call.samples(), Samples(*want).subspan(0, 500 * channels)));
+  for (size_t i = 11; i < requests.size(); ++i) ASSERT_TRUE(stream->Write(requests[i]));
+  stream->WritesDone();
+  while (stream->Read(&response)) call.responses.push_back(response);
+  call.status = stream->Finish();
+  ASSERT_TRUE(call.status.ok()) << StatusText(call.status);
+  EXPECT_EQ(call.chunks().size(), 10u);
+  EXPECT_TRUE(BitwiseEqual(call.samples(), Samples(*want)));
+  ExpectSummaryMatchesCore(call, in, *want, "kalman");
+  ASSERT_TRUE(call.has_summary());
+  EXPECT_EQ(call.summary().results(0).gaps_size(), 0);
+  const auto& gaps = call.summary().results(1).gaps();
+  ASSERT_EQ(gaps.size(), 2);
+  EXPECT_EQ(gaps[0].ShortDebugString(), "frame_count: 10");  // first_frame 0, filled false.
+  EXPECT_EQ(gaps[1].ShortDebugString(), "first_frame: 300 frame_count: 50 filled: true");
+}
+
+// Rotation channels filtered as they arrive (unwrapped frame by frame, the answers held until
+// the clip is complete, then wrapped back with the whole channel's convention) give what a
+// clip smoothed whole gives: core's unwrap, Kalman, rewrap. A yaw through +-180 with a gap, and
+// a [0, 360) channel whose first half stays within [0, 180] (its convention is known only at
+// the end).
+TEST_F(SmoothClipTest, RotationsFilteredAsTheyArriveAreWrappedBackAsAWholeClipIs) {
+  const int64_t frames = 600;
+  FrameMatrix in(frames, 3);
+  for (int64_t f = 0; f < frames; ++f) {
+    const double noise = 0.3 * std::sin(977.0 * f);
+    const double yaw = 150.0 + 0.2 * static_cast<double>(f) + noise;  // 150 -> 270.
+    in(f, 0) = yaw > 180.0 ? yaw - 360.0 : yaw;
+    in(f, 1) = f < 300 ? 90.0 + 0.2 * static_cast<double>(f) + noise : 200.0 + noise;
+    in(f, 2) = std::sin(0.05 * static_cast<double>(f));
+  }
+  for (int64_t f = 140; f < 160; ++f) in(f, 0) = NAN;
+  v1::ClipHeader header;
+  header.set_frame_rate(kRate);
+  *header.add_channels() = MakeChannel("yaw", v1::CHANNEL_KIND_ROTATION_DEGREES);
+  *header.add_channels() = MakeChannel("unsigned", v1::CHANNEL_KIND_ROTATION_DEGREES);
+  *header.add_channels() = MakeChannel("x", v1::CHANNEL_KIND_POSITION);
+  *header.mutable_filter() = KalmanSpec();
+  header.set_response_chunk_frames(64);
+  const ClipCall call = RunClip(stub(), header, in, 50);
+  ASSERT_TRUE(call.status.ok()) << StatusText(call.status);
+
+  FrameMatrix unwrapped = in;
+  const std::vector<int64_t> rotations = {0, 1};
+  UnwrapDegreesColumns(unwrapped.data(), frames, 3, rotations);
+  absl::StatusOr<FrameMatrix> want = FilterKalman(ClipView::Of(unwrapped, kRate), KalmanParams{});
+  ASSERT_TRUE(want.ok()) << want.status();
+  RewrapDegreesColumns(in.data(), want->data(), frames, 3, rotations);
+  EXPECT_TRUE(BitwiseEqual(call.samples(), Samples(*want)));
+  EXPECT_GT((*want)(599, 1), 180.0);  // The unsigned channel stayed unsigned.
+  EXPECT_LT((*want)(599, 0), 0.0);    // The yaw went past +180 to the negative side.
+  ASSERT_TRUE(call.has_summary());
+  EXPECT_TRUE(call.summary().results(0).unwrapped());
+  EXPECT_FALSE(call.summary().results(2).unwrapped());
+  ASSERT_EQ(call.summary().results(0).gaps_size(), 1);
+  EXPECT_EQ(call.summary().results(0).gaps(0).ShortDebugString(),
+            "first_frame: 140 frame_count: 20 filled: true");
 }
 
 // FitBSpline + EvaluateFrames on the same clip, with the derivatives asked for.

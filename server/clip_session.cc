@@ -527,7 +527,7 @@ void ClipSession::AnsweredChunk(int64_t count, v1::SmoothClipResponse& response)
     }
     frames = chunk_samples_;
   }
-  response.Clear();
+  if (!response.has_frames()) response.Clear();  // Else its buffers are reused.
   v1::ClipFrames* out = response.mutable_frames();
   out->set_first_frame(sent_frames_);
   out->set_frame_count(count);
@@ -546,7 +546,7 @@ void ClipSession::NextFrames(v1::SmoothClipResponse& response) {
   const double rate = header_.frame_rate();
   const int64_t first = sent_frames_;
   const int64_t count = std::min(chunk_frames, frames_ - first);
-  response.Clear();
+  if (!response.has_frames()) response.Clear();  // Else its buffers are reused.
   v1::ClipFrames* out = response.mutable_frames();
   if (response_encoding_ != v1::SAMPLE_ENCODING_REPEATED_DOUBLE) {
     out->set_raw_encoding(response_encoding_);

@@ -164,6 +164,7 @@ class SmoothdService::ClipReactor final
     writing_ = false;
     call_.watch().Progress();
     if (ok) {
+      if (spare_.size() < kQueued) spare_.push_back(std::move(queue_.front()));
       queue_.pop_front();
     } else {
       gone_ = true;
@@ -257,15 +258,15 @@ class SmoothdService::ClipReactor final
     Done(s, none, /*completed=*/s.ok());
   }
   void MakeResponses() {
-    size_t room;
+    std::deque<v1::SmoothClipResponse> made;  // Into the responses written before, if any.
     {
       std::lock_guard<std::mutex> lock(mu_);
-      room = kQueued - std::min(kQueued, queue_.size());
+      made.swap(spare_);
+      made.resize(std::max<size_t>(1, kQueued - std::min(kQueued, queue_.size())));
     }
-    std::deque<v1::SmoothClipResponse> made;
-    for (v1::SmoothClipResponse r; made.size() < std::max<size_t>(room, 1) && session_.Next(r);) {
-      made.push_back(std::move(r));
-    }
+    size_t count = 0;
+    while (count < made.size() && session_.Next(made[count])) ++count;
+    made.resize(count);
     Done(absl::OkStatus(), made);
   }
   void Done(const absl::Status& s, std::deque<v1::SmoothClipResponse>& made,
@@ -292,6 +293,7 @@ class SmoothdService::ClipReactor final
   bool writing_ = false, gone_ = false, finished_ = false;
   std::optional<grpc::Status> error_;
   std::deque<v1::SmoothClipResponse> queue_;  // The front is being written when writing_.
+  std::deque<v1::SmoothClipResponse> spare_;  // Written, kept to be filled again.
 };
 
 grpc::ServerBidiReactor<v1::SmoothClipRequest, v1::SmoothClipResponse>* SmoothdService::SmoothClip(

@@ -12,36 +12,7 @@ double PercentChange(double before, double after) {
   return 100.0 * (before - after) / before;  // Eqs. 10 and 12.
 }
 
-void SmoothnessSeries::Add(double y) {
-  if (!std::isnan(y) && !std::isnan(prev)) {
-    sm1 += std::abs(y - prev);  // Eq. 9.
-    if (!std::isnan(prev2)) {
-      const double second = prev2 - 2.0 * prev + y;  // Eq. 11, centered at prev.
-      sm2 += second * second;
-    }
-  }
-  prev2 = prev;
-  prev = y;
-}
-
-void MetricsAccumulator::AddBefore(double before) {
-  before_.Add(before);
-  if (!std::isnan(before)) ++valid_;
-}
-
-void MetricsAccumulator::AddAfter(double after) { after_.Add(after); }
-
 void MetricsAccumulator::SetResidualRms(double rms) { residual_rms_ = rms; }
-
-void MetricsAccumulator::Add(double before, double after) {
-  AddBefore(before);
-  AddAfter(after);
-  if (std::isnan(before)) return;
-  const double dev = after - before;
-  if (std::isnan(dev)) return;
-  sum_sq_dev_ += dev * dev;
-  max_abs_dev_ = std::max(max_abs_dev_, std::abs(dev));
-}
 
 ChannelMetrics MetricsAccumulator::Finish(const ReviewThresholds& thresholds) const {
   ChannelMetrics m;

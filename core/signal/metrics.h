@@ -2,6 +2,7 @@
 #ifndef SMOOTHD_CORE_SIGNAL_METRICS_H_
 #define SMOOTHD_CORE_SIGNAL_METRICS_H_
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -42,19 +43,40 @@ double PercentChange(double before, double after);
 struct SmoothnessSeries {
   double sm1 = 0.0, sm2 = 0.0;
   double prev = NAN, prev2 = NAN;  // y_{i-1}, y_{i-2}.
-  void Add(double y);
+  void Add(double y) {             // Here, to be inlined: it runs once a sample, per channel.
+    if (!std::isnan(y) && !std::isnan(prev)) {
+      sm1 += std::abs(y - prev);  // Eq. 9.
+      if (!std::isnan(prev2)) {
+        const double second = prev2 - 2.0 * prev + y;  // Eq. 11, centered at prev.
+        sm2 += second * second;
+      }
+    }
+    prev2 = prev;
+    prev = y;
+  }
 };
 
 // One channel's metrics, one (input, output) pair at a time, in frame order: what a stream or
 // a chunked clip needs, with O(1) state.
 class MetricsAccumulator {
  public:
-  void Add(double before, double after);
+  void Add(double before, double after) {
+    AddBefore(before);
+    AddAfter(after);
+    if (std::isnan(before)) return;
+    const double dev = after - before;
+    if (std::isnan(dev)) return;
+    sum_sq_dev_ += dev * dev;
+    max_abs_dev_ = std::max(max_abs_dev_, std::abs(dev));
+  }
   // For a fit that sees the input and returns the output later (BSplineAccumulator): the input
   // and output series one at a time, and the RMS deviation the fit computed; the maximum
   // deviation is then unknown.
-  void AddBefore(double before);
-  void AddAfter(double after);
+  void AddBefore(double before) {
+    before_.Add(before);
+    if (!std::isnan(before)) ++valid_;
+  }
+  void AddAfter(double after) { after_.Add(after); }
   void SetResidualRms(double rms);
   ChannelMetrics Finish(const ReviewThresholds& thresholds = {}) const;
 

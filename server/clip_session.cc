@@ -519,10 +519,7 @@ void ClipSession::AnsweredChunk(int64_t count, v1::SmoothClipResponse& response)
     for (const auto& group : groups_) {
       for (size_t r = 0; r < group->rotations.size(); ++r) {
         const int64_t c = group->plan.channels[static_cast<size_t>(group->rotations[r])];
-        for (int64_t f = 0; f < count; ++f) {
-          double& y = chunk_samples_[static_cast<size_t>(f * channels + c)];
-          y = group->turn_logs[r].Rewrap(sent_frames_ + f, y);
-        }
+        group->turn_logs[r].RewrapFrames(sent_frames_, count, chunk_samples_.data() + c, channels);
       }
     }
     frames = chunk_samples_;
@@ -588,11 +585,9 @@ void ClipSession::NextFrames(v1::SmoothClipResponse& response) {
     if (group->accumulator != nullptr) {
       for (size_t r = 0; r < group->rotations.size(); ++r) {
         const int64_t k = group->rotations[r];
-        const TurnLog& turns = group->turn_logs[r];
-        for (int64_t f = 0; f < count; ++f) {
-          dst[f * channels + columns[static_cast<size_t>(k)]] =
-              turns.Rewrap(first + f, values(row0 + f, k));
-        }
+        double* column = dst + columns[static_cast<size_t>(k)];
+        for (int64_t f = 0; f < count; ++f) column[f * channels] = values(row0 + f, k);
+        group->turn_logs[r].RewrapFrames(first, count, column, channels);
       }
     }
     for (int64_t f = 0; f < count; ++f) {

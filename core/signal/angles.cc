@@ -183,4 +183,19 @@ double TurnLog::Rewrap(int64_t frame, double y) const {
   return Rewrapped(y, Shifted(y, -turns), ConventionOf(s.minimum, s.maximum));
 }
 
+void TurnLog::RewrapFrames(int64_t first, int64_t count, double* values, int64_t stride) const {
+  const AngleUnwrapper::State& s = unwrapper_.state();
+  if (!s.started) return;
+  const Convention convention = ConventionOf(s.minimum, s.maximum);
+  // The change in force at `first`, found once; the frames after walk forward from it.
+  auto next = std::upper_bound(changes_.begin(), changes_.end(), first,
+                               [](int64_t f, const auto& change) { return f < change.first; });
+  double turns = next == changes_.begin() ? 0.0 : std::prev(next)->second;
+  for (int64_t f = 0; f < count; ++f) {
+    while (next != changes_.end() && next->first <= first + f) turns = (next++)->second;
+    double& y = values[f * stride];
+    if (!std::isnan(y)) y = Rewrapped(y, Shifted(y, -turns), convention);
+  }
+}
+
 }  // namespace smoothd

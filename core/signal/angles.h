@@ -93,6 +93,9 @@ class TurnLog {
   double Unwrap(int64_t frame, double x);
   // Once every frame is in: a smoothed value of frame `frame`, in the input's convention.
   double Rewrap(int64_t frame, double y) const;
+  // The same for `count` consecutive frames from `first` (values[f * stride] is frame first + f),
+  // in place: one search for the first frame's turns, instead of one a frame.
+  void RewrapFrames(int64_t first, int64_t count, double* values, int64_t stride) const;
 
  private:
   AngleUnwrapper unwrapper_;

@@ -241,6 +241,18 @@ TEST(AnglesTest, TurnLogRewrapsAsTheOfflineFunctionsWithoutTheSamples) {
     // turn log's y - 360 k_f is the offline rule's nearest value; in any frame order.
     for (int64_t f = kFrames - 1; f >= 0; --f)
       ASSERT_EQ(log.Rewrap(f, smoothed[f]), rewrapped[f]) << f;
+    // RewrapFrames is Rewrap frame by frame, from any first frame, over runs that cross turns
+    // (two channels interleaved: stride 2).
+    for (int64_t first : {int64_t{0}, int64_t{37}, int64_t{155}, kFrames - 5}) {
+      const int64_t count = std::min<int64_t>(200, kFrames - first);
+      std::vector<double> two(static_cast<size_t>(2 * count), -1.0);
+      for (int64_t f = 0; f < count; ++f) two[static_cast<size_t>(2 * f)] = smoothed[first + f];
+      log.RewrapFrames(first, count, two.data(), 2);
+      for (int64_t f = 0; f < count; ++f) {
+        ASSERT_EQ(two[static_cast<size_t>(2 * f)], rewrapped[first + f]) << first << " + " << f;
+        ASSERT_EQ(two[static_cast<size_t>(2 * f + 1)], -1.0);
+      }
+    }
   }
 }
 

@@ -254,6 +254,21 @@ TEST_F(SmoothClipTest, ACausalClipIsAnsweredWhileLaterFramesStillArrive) {
   EXPECT_EQ(gaps[1].ShortDebugString(), "first_frame: 300 frame_count: 50 filled: true");
 }
 
+// A client that reads only after its last write (RunClip, like every client here) gets a causal
+// clip answered as it arrives without a deadlock against flow control: 29 MB each way, far past
+// HTTP/2's windows, so the server's answers pile up while the client still writes (they are
+// queued, the reading goes on). A deadlock would end at the call's deadline instead.
+TEST_F(SmoothClipTest, ALargeCausalClipReachesAClientThatReadsOnlyAfterItsLastWrite) {
+  const int64_t frames = 150'000, channels = 24;
+  const FrameMatrix in = NoisyClip(frames, channels);
+  const ClipCall call = RunClip(stub(), SimpleHeader(channels, KalmanSpec(), frames), in, 4096);
+  ASSERT_TRUE(call.status.ok()) << StatusText(call.status);
+  absl::StatusOr<FrameMatrix> want = FilterKalman(ClipView::Of(in, kRate), KalmanParams{});
+  ASSERT_TRUE(want.ok()) << want.status();
+  EXPECT_TRUE(BitwiseEqual(call.samples(), Samples(*want)));
+  EXPECT_GT(call.chunks().size(), 20u);  // About 1 MiB each.
+}
+
 // Rotation channels filtered as they arrive (unwrapped frame by frame, the answers held until
 // the clip is complete, then wrapped back with the whole channel's convention) give what a
 // clip smoothed whole gives: core's unwrap, Kalman, rewrap. A yaw through +-180 with a gap, and

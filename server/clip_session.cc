@@ -41,9 +41,11 @@ struct ClipSession::Group {
   std::vector<bool> is_rotation;            // Per column: listed in `rotations`.
   std::vector<MetricsAccumulator> metrics;  // Per channel of the group.
   std::optional<OfflineResult> result;      // After smoothing.
-  // With rotations, when the filter gives a curve: the whole output, evaluated and wrapped
-  // back (what is sent). A filter that gives frames has its output wrapped back in place.
-  FrameMatrix wrapped;
+  // With rotations, when the filter gives a curve: the raw input, and its wrap, run chunk by
+  // chunk as the curve is evaluated and sent. A filter that gives frames has its output
+  // wrapped back in place, whole.
+  std::vector<double> raw;
+  std::optional<ColumnRewrap> rewrap;
   // Answered as the frames arrive: per column, its filter, and the gap it is in (the gap's
   // first frame, -1 when in none) and whether the filter has filled it so far.
   std::vector<std::unique_ptr<ChannelStream>> streams;
@@ -365,9 +367,8 @@ absl::Status ClipSession::Smooth(Group& group) {
   }
   const int64_t width = group.width();
   const double rate = header_.frame_rate();
-  std::vector<double> raw;
   if (!group.rotations.empty()) {
-    raw = group.input;
+    group.raw = group.input;
     UnwrapDegreesColumns(group.input.data(), frames_, width, group.rotations);
   }
   absl::StatusOr<OfflineResult> result =
@@ -375,26 +376,19 @@ absl::Status ClipSession::Smooth(Group& group) {
   if (!result.ok()) return result.status();
   group.result.emplace(*std::move(result));
   if (!group.rotations.empty()) {
-    // The output wrapped back where it is, when the filter gave frames; a curve is evaluated
-    // whole first.
-    FrameMatrix* out = &group.result->output;
-    if (out->size() == 0) {
-      group.wrapped = group.result->Rows(0, frames_, rate);
-      out = &group.wrapped;
-    }
-    // The rotation channels' metrics are of the unwrapped signals: taken before the wrap.
-    for (int64_t f = 0; f < frames_; ++f) {
-      const double* before = group.input.data() + f * width;
-      for (int64_t k : group.rotations) {
-        const double after = (*out)(f, k);
-        group.metrics[static_cast<size_t>(k)].Add(before[k], after);
-        if (std::isnan(before[k]) && std::isnan(after)) MarkUnfilled(group, k, f);
-      }
-    }
-    RewrapDegreesColumns(raw.data(), out->data(), frames_, width, group.rotations);
     for (int64_t k : group.rotations) {
       group.result->reports[static_cast<size_t>(k)].set_unwrapped(true);
     }
+    if (group.result->output.size() == 0) {  // A curve: wrapped back chunk by chunk as sent.
+      group.rewrap.emplace(group.raw.data(), frames_, width, group.rotations);
+      return absl::OkStatus();
+    }
+    // The output wrapped back where it is; the rotation channels' metrics are of the
+    // unwrapped signals: taken before the wrap.
+    FrameMatrix& out = group.result->output;
+    TakeRotationMetrics(group, 0, frames_, out.data());
+    RewrapDegreesColumns(group.raw.data(), out.data(), frames_, width, group.rotations);
+    std::vector<double>().swap(group.raw);
   }
   return absl::OkStatus();
 }
@@ -473,6 +467,21 @@ absl::Status ClipSession::Finish(Sender send, const std::function<bool()>& cance
     }
   }
   return absl::OkStatus();
+}
+
+// The rotation columns' metrics, of the unwrapped input and output, for frames [first, first +
+// count): `out` holds them, the group's width a frame.
+void ClipSession::TakeRotationMetrics(Group& group, int64_t first, int64_t count,
+                                      const double* out) {
+  const int64_t width = group.width();
+  for (int64_t f = 0; f < count; ++f) {
+    const double* before = group.input.data() + (first + f) * width;
+    for (int64_t k : group.rotations) {
+      const double after = out[f * width + k];
+      group.metrics[static_cast<size_t>(k)].Add(before[k], after);
+      if (std::isnan(before[k]) && std::isnan(after)) MarkUnfilled(group, k, first + f);
+    }
+  }
 }
 
 void ClipSession::MarkUnfilled(Group& group, int64_t column, int64_t frame) {
@@ -564,13 +573,15 @@ void ClipSession::NextFrames(v1::SmoothClipResponse& response) {
     const int64_t width = group->width();
     const std::vector<int64_t>& columns = group->plan.channels;
     const OfflineResult& result = *group->result;
-    // A buffered group's whole output when there is one (the filter's frames, or a curve
-    // evaluated whole to wrap its rotations back), else this chunk's rows of the curve.
-    const FrameMatrix* whole = group->accumulator != nullptr ? nullptr
-                               : result.output.size() > 0    ? &result.output
-                               : group->wrapped.size() > 0   ? &group->wrapped
-                                                             : nullptr;
-    const FrameMatrix rows = whole == nullptr ? result.Rows(first, count, rate) : FrameMatrix();
+    // A buffered group's whole output when there is one (the filter's frames), else this
+    // chunk's rows of the curve (their rotations wrapped back here, their metrics taken first).
+    const FrameMatrix* whole =
+        group->accumulator == nullptr && result.output.size() > 0 ? &result.output : nullptr;
+    FrameMatrix rows = whole == nullptr ? result.Rows(first, count, rate) : FrameMatrix();
+    if (group->rewrap.has_value()) {
+      TakeRotationMetrics(*group, first, count, rows.data());
+      group->rewrap->Rewrap(first, count, rows.data());
+    }
     const int64_t row0 = whole == nullptr ? 0 : first;
     const FrameMatrix& values = whole == nullptr ? rows : *whole;
     for (int d = 1; d <= group->filter().derivatives(group->plan.filter); ++d) {
@@ -612,6 +623,7 @@ void ClipSession::NextFrames(v1::SmoothClipResponse& response) {
     // Up to this chunk's last frame, neither is read again.
     const int64_t end = (first + count) * width;
     if (!group->input.empty()) ReleasePages(group->input.data(), group->input.data() + end);
+    if (!group->raw.empty()) ReleasePages(group->raw.data(), group->raw.data() + end);
     if (whole != nullptr) ReleasePages(whole->data(), whole->data() + end);
   }
   wire::WriteSamples(samples, response_encoding_,

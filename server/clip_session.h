@@ -69,6 +69,7 @@ class ClipSession {
   void NextFrames(v1::SmoothClipResponse& response);
   void QueueAnswered();
   void AnsweredChunk(int64_t count, v1::SmoothClipResponse& response);
+  static void TakeRotationMetrics(Group& group, int64_t first, int64_t count, const double* out);
   static void MarkUnfilled(Group& group, int64_t column, int64_t frame);
   v1::ClipSummary Summary() const;
 

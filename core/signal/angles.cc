@@ -90,34 +90,44 @@ void UnwrapDegreesColumns(double* samples, int64_t frames, int64_t stride,
 
 void RewrapDegreesColumns(const double* raw_input, double* smoothed, int64_t frames, int64_t stride,
                           absl::Span<const int64_t> columns) {
-  struct Column {
-    double minimum = INFINITY, maximum = -INFINITY, reference = NAN;
-    Convention convention = Convention::kNone;
-  };
-  std::vector<Column> state(columns.size());
+  ColumnRewrap(raw_input, frames, stride, columns).Rewrap(0, frames, smoothed);
+}
+
+ColumnRewrap::ColumnRewrap(const double* raw_input, int64_t frames, int64_t stride,
+                           absl::Span<const int64_t> columns)
+    : raw_(raw_input),
+      stride_(stride),
+      columns_(columns.begin(), columns.end()),
+      state_(columns.size()) {
   // The range of each channel's valid raw inputs, and its first one.
   for (int64_t f = 0; f < frames; ++f) {
     const double* frame = raw_input + f * stride;
-    for (size_t k = 0; k < columns.size(); ++k) {
-      const double x = frame[columns[k]];
+    for (size_t k = 0; k < columns_.size(); ++k) {
+      const double x = frame[columns_[k]];
       if (std::isnan(x)) continue;
-      Column& c = state[k];
+      Column& c = state_[k];
       if (std::isnan(c.reference)) c.reference = x;
       c.minimum = std::min(c.minimum, x);
       c.maximum = std::max(c.maximum, x);
     }
   }
-  for (Column& c : state) c.convention = ConventionOf(c.minimum, c.maximum);
-  for (int64_t f = 0; f < frames; ++f) {
-    const double* raw = raw_input + f * stride;
-    double* out = smoothed + f * stride;
-    for (size_t k = 0; k < columns.size(); ++k) {
-      Column& c = state[k];
+}
+
+void ColumnRewrap::Rewrap(int64_t first, int64_t count, double* smoothed) {
+  std::vector<Convention> conventions(state_.size());
+  for (size_t k = 0; k < state_.size(); ++k) {
+    conventions[k] = ConventionOf(state_[k].minimum, state_[k].maximum);
+  }
+  for (int64_t f = 0; f < count; ++f) {
+    const double* raw = raw_ + (first + f) * stride_;
+    double* out = smoothed + f * stride_;
+    for (size_t k = 0; k < columns_.size(); ++k) {
+      Column& c = state_[k];
       if (std::isnan(c.reference)) continue;  // No valid raw input: nothing to refer to.
-      const double x = raw[columns[k]];
+      const double x = raw[columns_[k]];
       if (!std::isnan(x)) c.reference = x;
-      double& y = out[columns[k]];
-      y = Rewrapped(y, c.reference, c.convention);
+      double& y = out[columns_[k]];
+      y = Rewrapped(y, c.reference, conventions[k]);
     }
   }
 }

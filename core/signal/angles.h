@@ -25,6 +25,7 @@
 #ifndef SMOOTHD_CORE_SIGNAL_ANGLES_H_
 #define SMOOTHD_CORE_SIGNAL_ANGLES_H_
 
+#include <cmath>
 #include <cstdint>
 #include <utility>
 #include <vector>
@@ -50,6 +51,28 @@ void UnwrapDegreesColumns(double* samples, int64_t frames, int64_t stride,
                           absl::Span<const int64_t> columns);
 void RewrapDegreesColumns(const double* raw_input, double* smoothed, int64_t frames, int64_t stride,
                           absl::Span<const int64_t> columns);
+
+// RewrapDegreesColumns a run of frames at a time, runs in frame order from frame 0 (a clip's
+// output wrapped back as it is sent): each column's convention from the whole raw input, its
+// reference carried from run to run. The runs together give RewrapDegreesColumns' bits.
+class ColumnRewrap {
+ public:
+  // `raw_input` (frames x stride, as RewrapDegreesColumns') must outlive the object.
+  ColumnRewrap(const double* raw_input, int64_t frames, int64_t stride,
+               absl::Span<const int64_t> columns);
+  // Frames [first, first + count), frame first + f at smoothed + f * stride; `first` is where
+  // the last run ended.
+  void Rewrap(int64_t first, int64_t count, double* smoothed);
+
+ private:
+  struct Column {
+    double minimum = INFINITY, maximum = -INFINITY, reference = NAN;
+  };
+  const double* raw_;
+  int64_t stride_;
+  std::vector<int64_t> columns_;
+  std::vector<Column> state_;
+};
 
 // The same, causally, one sample at a time: Unwrap is sample for sample UnwrapDegrees; Rewrap
 // is RewrapDegrees with the convention decided by the raw inputs seen so far, so the two

@@ -327,6 +327,44 @@ CoreBSpline FitCore(const FrameMatrix& in, const BSplineParams& params) {
   return out;
 }
 
+// A yaw through +-180, as above, through a B-spline with its length not declared: kept whole,
+// fitted after the half-close, its curve evaluated and its rotations wrapped back chunk by chunk as
+// it is sent (ColumnRewrap), never evaluated whole; equal to core's unwrap, fit, evaluate, rewrap.
+TEST_F(SmoothClipTest, ABufferedCurvesRotationsAreWrappedBackChunkByChunkAsAWholeClipIs) {
+  const int64_t frames = 600;
+  FrameMatrix in(frames, 2);
+  for (int64_t f = 0; f < frames; ++f) {
+    const double yaw = 150.0 + 0.2 * static_cast<double>(f) + 0.3 * std::sin(977.0 * f);
+    in(f, 0) = yaw > 180.0 ? yaw - 360.0 : yaw;
+    in(f, 1) = std::sin(0.05 * static_cast<double>(f));
+  }
+  for (int64_t f = 140; f < 160; ++f) in(f, 0) = NAN;
+  v1::ClipHeader header;
+  header.set_frame_rate(kRate);
+  *header.add_channels() = MakeChannel("yaw", v1::CHANNEL_KIND_ROTATION_DEGREES);
+  *header.add_channels() = MakeChannel("x", v1::CHANNEL_KIND_POSITION);
+  *header.mutable_filter() = BSplineSpec(40);
+  header.set_response_chunk_frames(64);
+  const ClipCall call = RunClip(stub(), header, in, 50);
+  ASSERT_TRUE(call.status.ok()) << StatusText(call.status);
+
+  FrameMatrix unwrapped = in;
+  const std::vector<int64_t> rotations = {0};
+  UnwrapDegreesColumns(unwrapped.data(), frames, 2, rotations);
+  BSplineParams params;
+  params.control_points = 40;
+  FrameMatrix want = FitCore(unwrapped, params).samples;
+  const FrameMatrix unwrapped_out = want;
+  RewrapDegreesColumns(in.data(), want.data(), frames, 2, rotations);
+  EXPECT_TRUE(BitwiseEqual(call.samples(), Samples(want)));
+  EXPECT_LT(want(599, 0), 0.0);  // Past +180, wrapped back to the negative side.
+  // The yaw's metrics are of the unwrapped signals.
+  MetricsAccumulator yaw;
+  for (int64_t f = 0; f < frames; ++f) yaw.Add(unwrapped(f, 0), unwrapped_out(f, 0));
+  EXPECT_EQ(call.summary().results(0).metrics().sm1_after(), yaw.Finish().sm1_after);
+  EXPECT_TRUE(call.summary().results(0).unwrapped());
+}
+
 TEST_F(SmoothClipTest, BSplineEqualsCoreWithDerivatives0To2) {
   const FrameMatrix in = NoisyClip(240, 3);
   BSplineParams params;

@@ -256,6 +256,44 @@ TEST(AnglesTest, TurnLogRewrapsAsTheOfflineFunctionsWithoutTheSamples) {
   }
 }
 
+// ColumnRewrap in runs (a clip's chunks as they are sent) gives RewrapDegreesColumns' bits: two
+// rotation columns of three, one signed through +-180 with a gap, one [0, 360) decided only by
+// its last frames, in runs of 1, 7, 64 and the rest.
+TEST(AnglesTest, ColumnRewrapInRunsIsTheWholeRewrap) {
+  const int64_t frames = 500, stride = 3;
+  std::vector<double> raw(static_cast<size_t>(frames * stride));
+  for (int64_t f = 0; f < frames; ++f) {
+    const double yaw = 120.0 + 0.3 * static_cast<double>(f);
+    raw[static_cast<size_t>(f * stride)] = yaw > 180.0 ? yaw - 360.0 : yaw;
+    raw[static_cast<size_t>(f * stride + 1)] = 0.01 * static_cast<double>(f);
+    raw[static_cast<size_t>(f * stride + 2)] =
+        f < 450 ? 10.0 + 0.3 * static_cast<double>(f) : 200.0;
+  }
+  for (int64_t f = 100; f < 120; ++f) raw[static_cast<size_t>(f * stride)] = NAN;
+  const std::vector<int64_t> columns = {0, 2};
+  std::vector<double> smoothed = raw;
+  UnwrapDegreesColumns(smoothed.data(), frames, stride, columns);
+  for (double& y : smoothed) y += 0.25;  // A smoother's small change.
+  std::vector<double> whole = smoothed;
+  RewrapDegreesColumns(raw.data(), whole.data(), frames, stride, columns);
+  std::vector<double> runs = smoothed;
+  ColumnRewrap rewrap(raw.data(), frames, stride, columns);
+  int64_t first = 0;
+  for (int64_t count : {int64_t{1}, int64_t{7}, int64_t{64}, frames - 72}) {
+    rewrap.Rewrap(first, count, runs.data() + first * stride);
+    first += count;
+  }
+  ASSERT_EQ(first, frames);
+  for (size_t i = 0; i < whole.size(); ++i) {
+    if (std::isnan(whole[i])) {
+      EXPECT_TRUE(std::isnan(runs[i])) << i;
+    } else {
+      EXPECT_EQ(runs[i], whole[i]) << i;
+    }
+  }
+  EXPECT_GT(whole[static_cast<size_t>(2 * stride + 2)], 0.0);  // Unsigned: no negative values.
+}
+
 TEST(AnglesTest, StreamingConventionFollowsTheInputsSeenSoFar) {
   // A [0, 360) channel whose first inputs stay within [0, 180]: until one exceeds 180 the
   // streaming rewrap takes the (-180, 180] convention, as documented; offline it is [0, 360).

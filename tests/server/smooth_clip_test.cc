@@ -274,25 +274,36 @@ TEST_F(SmoothClipTest, ALargeCausalClipReachesAClientThatReadsOnlyAfterItsLastWr
 // clip smoothed whole gives: core's unwrap, Kalman, rewrap. A yaw through +-180 with a gap, and
 // a [0, 360) channel whose first half stays within [0, 180] (its convention is known only at
 // the end).
-TEST_F(SmoothClipTest, RotationsFilteredAsTheyArriveAreWrappedBackAsAWholeClipIs) {
-  const int64_t frames = 600;
-  FrameMatrix in(frames, 3);
-  for (int64_t f = 0; f < frames; ++f) {
+// 600 frames: a yaw through +-180 with a gap (frames 140-159), a [0, 360) channel whose first
+// half stays within [0, 180], a position; in response chunks of 64 frames.
+struct RotationClip {
+  FrameMatrix in;
+  v1::ClipHeader header;
+};
+RotationClip MakeRotationClip(const v1::FilterSpec& filter) {
+  RotationClip clip{FrameMatrix(600, 3), {}};
+  for (int64_t f = 0; f < 600; ++f) {
     const double noise = 0.3 * std::sin(977.0 * f);
     const double yaw = 150.0 + 0.2 * static_cast<double>(f) + noise;  // 150 -> 270.
-    in(f, 0) = yaw > 180.0 ? yaw - 360.0 : yaw;
-    in(f, 1) = f < 300 ? 90.0 + 0.2 * static_cast<double>(f) + noise : 200.0 + noise;
-    in(f, 2) = std::sin(0.05 * static_cast<double>(f));
+    clip.in(f, 0) = yaw > 180.0 ? yaw - 360.0 : yaw;
+    clip.in(f, 1) = f < 300 ? 90.0 + 0.2 * static_cast<double>(f) + noise : 200.0 + noise;
+    clip.in(f, 2) = std::sin(0.05 * static_cast<double>(f));
   }
-  for (int64_t f = 140; f < 160; ++f) in(f, 0) = NAN;
-  v1::ClipHeader header;
-  header.set_frame_rate(kRate);
-  *header.add_channels() = MakeChannel("yaw", v1::CHANNEL_KIND_ROTATION_DEGREES);
-  *header.add_channels() = MakeChannel("unsigned", v1::CHANNEL_KIND_ROTATION_DEGREES);
-  *header.add_channels() = MakeChannel("x", v1::CHANNEL_KIND_POSITION);
-  *header.mutable_filter() = KalmanSpec();
-  header.set_response_chunk_frames(64);
-  const ClipCall call = RunClip(stub(), header, in, 50);
+  for (int64_t f = 140; f < 160; ++f) clip.in(f, 0) = NAN;
+  clip.header.set_frame_rate(kRate);
+  *clip.header.add_channels() = MakeChannel("yaw", v1::CHANNEL_KIND_ROTATION_DEGREES);
+  *clip.header.add_channels() = MakeChannel("unsigned", v1::CHANNEL_KIND_ROTATION_DEGREES);
+  *clip.header.add_channels() = MakeChannel("x", v1::CHANNEL_KIND_POSITION);
+  *clip.header.mutable_filter() = filter;
+  clip.header.set_response_chunk_frames(64);
+  return clip;
+}
+
+TEST_F(SmoothClipTest, RotationsFilteredAsTheyArriveAreWrappedBackAsAWholeClipIs) {
+  const int64_t frames = 600;
+  const RotationClip clip = MakeRotationClip(KalmanSpec());
+  const FrameMatrix& in = clip.in;
+  const ClipCall call = RunClip(stub(), clip.header, in, 50);
   ASSERT_TRUE(call.status.ok()) << StatusText(call.status);
 
   FrameMatrix unwrapped = in;
@@ -327,35 +338,24 @@ CoreBSpline FitCore(const FrameMatrix& in, const BSplineParams& params) {
   return out;
 }
 
-// A yaw through +-180, as above, through a B-spline with its length not declared: kept whole,
+// The rotation clip above through a B-spline with its length not declared: kept whole,
 // fitted after the half-close, its curve evaluated and its rotations wrapped back chunk by chunk as
 // it is sent (ColumnRewrap), never evaluated whole; equal to core's unwrap, fit, evaluate, rewrap.
 TEST_F(SmoothClipTest, ABufferedCurvesRotationsAreWrappedBackChunkByChunkAsAWholeClipIs) {
   const int64_t frames = 600;
-  FrameMatrix in(frames, 2);
-  for (int64_t f = 0; f < frames; ++f) {
-    const double yaw = 150.0 + 0.2 * static_cast<double>(f) + 0.3 * std::sin(977.0 * f);
-    in(f, 0) = yaw > 180.0 ? yaw - 360.0 : yaw;
-    in(f, 1) = std::sin(0.05 * static_cast<double>(f));
-  }
-  for (int64_t f = 140; f < 160; ++f) in(f, 0) = NAN;
-  v1::ClipHeader header;
-  header.set_frame_rate(kRate);
-  *header.add_channels() = MakeChannel("yaw", v1::CHANNEL_KIND_ROTATION_DEGREES);
-  *header.add_channels() = MakeChannel("x", v1::CHANNEL_KIND_POSITION);
-  *header.mutable_filter() = BSplineSpec(40);
-  header.set_response_chunk_frames(64);
-  const ClipCall call = RunClip(stub(), header, in, 50);
+  const RotationClip clip = MakeRotationClip(BSplineSpec(40));
+  const FrameMatrix& in = clip.in;
+  const ClipCall call = RunClip(stub(), clip.header, in, 50);
   ASSERT_TRUE(call.status.ok()) << StatusText(call.status);
 
   FrameMatrix unwrapped = in;
-  const std::vector<int64_t> rotations = {0};
-  UnwrapDegreesColumns(unwrapped.data(), frames, 2, rotations);
+  const std::vector<int64_t> rotations = {0, 1};
+  UnwrapDegreesColumns(unwrapped.data(), frames, 3, rotations);
   BSplineParams params;
   params.control_points = 40;
   FrameMatrix want = FitCore(unwrapped, params).samples;
   const FrameMatrix unwrapped_out = want;
-  RewrapDegreesColumns(in.data(), want.data(), frames, 2, rotations);
+  RewrapDegreesColumns(in.data(), want.data(), frames, 3, rotations);
   EXPECT_TRUE(BitwiseEqual(call.samples(), Samples(want)));
   EXPECT_LT(want(599, 0), 0.0);  // Past +180, wrapped back to the negative side.
   // The yaw's metrics are of the unwrapped signals.

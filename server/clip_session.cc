@@ -250,6 +250,9 @@ absl::Status ClipSession::OnFrames(const v1::FrameChunk& chunk) {
     ++valid_[static_cast<size_t>(i % channels)];
   }
   if (answers_early_) {
+    if (holds_answers_ && answered_.empty() && header_.frame_count() > 0) {  // Grown once.
+      answered_.reserve(static_cast<size_t>(header_.frame_count() * channels));
+    }
     const size_t at = answered_.size();
     answered_.resize(at + static_cast<size_t>(values));
     for (auto& group : groups_) AnswerFrames(*group, samples, count, answered_.data() + at);

@@ -50,6 +50,9 @@ struct ClipSession::Group {
   // first frame, -1 when in none) and whether the filter has filled it so far.
   std::vector<std::unique_ptr<ChannelStream>> streams;
   std::vector<int64_t> rotation_of;  // Per column: its entry of `rotations`, or -1.
+  // Answered as the frames arrive: per entry of `rotations`, the frames before this one are
+  // settled (their wrap known).
+  std::vector<int64_t> settled;
   std::vector<int64_t> gap_first;
   std::vector<bool> gap_filled;
 };
@@ -162,7 +165,8 @@ absl::Status ClipSession::OnHeader(const v1::ClipHeader& header) {
   });
   if (answers_early_) {
     for (auto& group : groups_) {
-      holds_answers_ = holds_answers_ || !group->rotations.empty();
+      wraps_answers_ = wraps_answers_ || !group->rotations.empty();
+      group->settled.assign(group->rotations.size(), 0);
       group->turn_logs.resize(group->rotations.size());
       group->rotation_of.assign(static_cast<size_t>(group->width()), -1);
       for (size_t r = 0; r < group->rotations.size(); ++r) {
@@ -250,14 +254,11 @@ absl::Status ClipSession::OnFrames(const v1::FrameChunk& chunk) {
     ++valid_[static_cast<size_t>(i % channels)];
   }
   if (answers_early_) {
-    if (holds_answers_ && answered_.empty() && header_.frame_count() > 0) {  // Grown once.
-      answered_.reserve(static_cast<size_t>(header_.frame_count() * channels));
-    }
     const size_t at = answered_.size();
     answered_.resize(at + static_cast<size_t>(values));
     for (auto& group : groups_) AnswerFrames(*group, samples, count, answered_.data() + at);
     frames_ += count;
-    if (!holds_answers_) QueueAnswered();
+    QueueAnswered();
     return absl::OkStatus();
   }
   std::vector<double> gathered;
@@ -507,17 +508,34 @@ int64_t ClipSession::ChunkFrames() const {
                                   (wire::ValueBytes(response_encoding_) * channels() * arrays));
 }
 
-// The frames answered as they arrived, while they still do: a response each ChunkFrames().
+// The frames answered as they arrived, while they still do, a response each ChunkFrames(): those
+// whose rotations are settled (TurnLog::SettledFrames: wrapped back the same whatever the rest
+// of their channels), in frame order; the others wait for more frames, or the clip's end.
 void ClipSession::QueueAnswered() {
   const int64_t channels = this->channels();
   const int64_t chunk = ChunkFrames();
-  while (answered_first_ + static_cast<int64_t>(answered_.size()) / channels - sent_frames_ >=
-         chunk) {
-    AnsweredChunk(chunk, ready_.emplace_back());
+  const int64_t have = answered_first_ + static_cast<int64_t>(answered_.size()) / channels;
+  int64_t ready = have;
+  for (auto& group : groups_) {
+    for (size_t r = 0; r < group->rotations.size(); ++r) {
+      int64_t& settled = group->settled[r];  // Each column's own progress: settled stays so.
+      if (settled < have) {
+        const int64_t c = group->plan.channels[static_cast<size_t>(group->rotations[r])];
+        settled += group->turn_logs[r].SettledFrames(
+            settled, have - settled, answered_.data() + (settled - answered_first_) * channels + c,
+            channels);
+      }
+      ready = std::min(ready, settled);
+    }
   }
-  answered_.erase(answered_.begin(),
-                  answered_.begin() + (sent_frames_ - answered_first_) * channels);
-  answered_first_ = sent_frames_;
+  while (ready - sent_frames_ >= chunk) AnsweredChunk(chunk, ready_.emplace_back());
+  // The frames sent go once they are at least half of what is kept (a column that waits keeps
+  // the rest: moved down a few times, not a chunk at a time).
+  const int64_t sent = sent_frames_ - answered_first_;
+  if (sent > 0 && 2 * sent >= have - answered_first_) {
+    answered_.erase(answered_.begin(), answered_.begin() + sent * channels);
+    answered_first_ = sent_frames_;
+  }
 }
 
 // The next `count` answered frames as a response, their rotation columns wrapped back.
@@ -526,7 +544,7 @@ void ClipSession::AnsweredChunk(int64_t count, v1::SmoothClipResponse& response)
   absl::Span<const double> frames =
       absl::MakeConstSpan(answered_.data() + (sent_frames_ - answered_first_) * channels,
                           static_cast<size_t>(count * channels));
-  if (holds_answers_) {
+  if (wraps_answers_) {
     chunk_samples_.assign(frames.begin(), frames.end());
     for (const auto& group : groups_) {
       for (size_t r = 0; r < group->rotations.size(); ++r) {

@@ -30,9 +30,9 @@ class ClipSession {
   ClipSession& operator=(const ClipSession&) = delete;
 
   // Takes one request: the header first, then frame chunks. A clip whose every filter runs
-  // causally (Filter::runs_causally) is filtered as its frames arrive and, unless it has
-  // rotation channels to wrap back (their convention is known only from the whole channel),
-  // answered as they arrive: the responses for them wait in Next().
+  // causally (Filter::runs_causally) is filtered and answered as its frames arrive (rotation
+  // channels' frames once their wrap is settled: see answered_): the responses for them wait
+  // in Next().
   absl::Status OnRequest(const v1::SmoothClipRequest& request);
 
   // After the client's last request: the checks on the whole clip, then the smoothing (the
@@ -90,10 +90,11 @@ class ClipSession {
   std::vector<double> decoded_;  // A raw chunk's samples, decoded; reused chunk after chunk.
   // Answered as the frames arrive (every group's filter runs causally): the frames filtered
   // (frame-major, every channel, from frame answered_first_) and the responses made of them.
-  // A clip with rotations to wrap back holds its answers until it is complete (the wrap's
-  // convention is the whole channel's), then sends them as Next() is asked.
+  // With rotations to wrap back, a frame waits until the wrap of each is settled (the wrap's
+  // convention is the whole channel's: a frame whose value would differ between the
+  // conventions the channel may still end in waits for more frames, or the clip's end).
   bool answers_early_ = false;
-  bool holds_answers_ = false;
+  bool wraps_answers_ = false;
   std::vector<double> answered_;
   int64_t answered_first_ = 0;
   std::deque<v1::SmoothClipResponse> ready_;

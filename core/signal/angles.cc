@@ -208,4 +208,28 @@ void TurnLog::RewrapFrames(int64_t first, int64_t count, double* values, int64_t
   }
 }
 
+int64_t TurnLog::SettledFrames(int64_t first, int64_t count, const double* values,
+                               int64_t stride) const {
+  const AngleUnwrapper::State& s = unwrapper_.state();
+  // Whether the channel may still end signed or unsigned; it may always end in neither, which
+  // leaves the value y - 360 k_f as it is. No input yet: both are open.
+  const double minimum = s.started ? s.minimum : 0.0, maximum = s.started ? s.maximum : 0.0;
+  const bool may_be_signed = minimum >= -kHalf && maximum <= kHalf;
+  const bool may_be_unsigned = minimum >= 0.0 && maximum <= kPeriod;
+  auto next = std::upper_bound(changes_.begin(), changes_.end(), first,
+                               [](int64_t f, const auto& change) { return f < change.first; });
+  double turns = next == changes_.begin() ? 0.0 : std::prev(next)->second;
+  for (int64_t f = 0; f < count; ++f) {
+    while (next != changes_.end() && next->first <= first + f) turns = (next++)->second;
+    const double y = values[f * stride];
+    if (std::isnan(y)) continue;
+    const double v = Shifted(y, -turns);
+    if ((may_be_signed && (v < -kHalf || v > kHalf)) ||
+        (may_be_unsigned && (v < 0.0 || v > kPeriod))) {
+      return f;
+    }
+  }
+  return count;
+}
+
 }  // namespace smoothd

@@ -119,6 +119,13 @@ class TurnLog {
   // The same for `count` consecutive frames from `first` (values[f * stride] is frame first + f),
   // in place: one search for the first frame's turns, instead of one a frame.
   void RewrapFrames(int64_t first, int64_t count, double* values, int64_t stride) const;
+  // While the frames still arrive: how many of `count` consecutive smoothed frames from `first`
+  // (values[f * stride], as for RewrapFrames) are settled, counted up to the first that is not.
+  // A frame is settled when every convention the channel may still end in (its inputs so far
+  // leave some open: a range within [0, 180] fits all three; the range only widens) wraps it to
+  // the same value; RewrapFrames gives a settled frame that value now, as it will once every
+  // frame is in.
+  int64_t SettledFrames(int64_t first, int64_t count, const double* values, int64_t stride) const;
 
  private:
   AngleUnwrapper unwrapper_;

@@ -4,10 +4,13 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdint>
 #include <fstream>
 #include <vector>
 
+#include "core/filters/kalman.h"
+#include "core/signal/angles.h"
 #include "gtest/gtest.h"
 #include "tests/server/test_server.h"
 
@@ -60,6 +63,56 @@ TEST(ClipSessionTest, ACausalClipHasResponsesBeforeCompleteABufferedOneOnlyAfter
   EXPECT_EQ(chunks, 10);
   EXPECT_TRUE(response.has_summary());
   EXPECT_EQ(buffered.Complete().message(), "the clip was completed already");
+}
+
+// Rotations of a causal clip are answered as their wrap settles: joint angles through 0 (a
+// negative input early rules the unsigned convention out, and every smoothed value within
+// [-180, 180] is then settled) come back before the clip is complete; a yaw through +-180,
+// whose smoothed value lags past -180 right after the turn, waits from there until the end.
+// Either way the frames equal core's unwrap, Kalman, rewrap of the whole clip.
+TEST(ClipSessionTest, RotationsAreAnsweredAsTheirWrapSettles) {
+  const int64_t frames = 2000;
+  for (bool turns : {false, true}) {
+    SCOPED_TRACE(turns ? "a yaw through +-180" : "joint angles through 0");
+    FrameMatrix clip(frames, 3);
+    for (int64_t f = 0; f < frames; ++f) {
+      const double t = static_cast<double>(f);
+      const double yaw = 100.0 + 0.1 * t;  // Passes 180 at frame 800.
+      clip(f, 0) = turns ? (yaw > 180.0 ? yaw - 360.0 : yaw) : 40.0 * std::sin(0.01 * t) - 0.5;
+      clip(f, 1) = 30.0 * std::sin(0.013 * t) + 0.2 * std::sin(977.0 * t);
+      clip(f, 2) = std::cos(0.02 * t);
+    }
+    v1::ClipHeader header = SimpleHeader(3, KalmanSpec(), frames);
+    header.mutable_channels(0)->set_kind(v1::CHANNEL_KIND_ROTATION_DEGREES);
+    header.mutable_channels(1)->set_kind(v1::CHANNEL_KIND_ROTATION_DEGREES);
+    header.set_response_chunk_frames(100);
+    ClipSession session{ServerLimits{}};
+    ASSERT_TRUE(Feed(session, header, clip, 250).ok());
+    std::vector<double> got;
+    v1::SmoothClipResponse response;
+    while (session.Next(response)) {
+      got.insert(got.end(), response.frames().samples().begin(), response.frames().samples().end());
+    }
+    const int64_t early = static_cast<int64_t>(got.size()) / 3;
+    if (turns) {
+      EXPECT_GE(early, 700);  // Up to the turn ...
+      EXPECT_LE(early, 800);  // ... and not past it.
+    } else {
+      EXPECT_EQ(early, frames);
+    }
+    ASSERT_TRUE(session.Complete().ok());
+    while (session.Next(response) && response.has_frames()) {
+      got.insert(got.end(), response.frames().samples().begin(), response.frames().samples().end());
+    }
+    EXPECT_TRUE(response.has_summary());
+    FrameMatrix want = clip;
+    const std::vector<int64_t> rotations = {0, 1};
+    UnwrapDegreesColumns(want.data(), frames, 3, rotations);
+    absl::StatusOr<FrameMatrix> filtered = FilterKalman(ClipView::Of(want, 120.0), KalmanParams{});
+    ASSERT_TRUE(filtered.ok()) << filtered.status();
+    RewrapDegreesColumns(clip.data(), filtered->data(), frames, 3, rotations);
+    EXPECT_TRUE(BitwiseEqual(got, Samples(*filtered)));
+  }
 }
 
 // A centered moving average keeps its input and its output (80 MB each here) until it has

@@ -294,6 +294,77 @@ TEST(AnglesTest, ColumnRewrapInRunsIsTheWholeRewrap) {
   EXPECT_GT(whole[static_cast<size_t>(2 * stride + 2)], 0.0);  // Unsigned: no negative values.
 }
 
+// SettledFrames, case by case: which conventions a channel may still end in decides which
+// values are settled, and the count stops at the first that is not.
+TEST(AnglesTest, SettledFramesAreThoseEveryOpenConventionWrapsTheSame) {
+  TurnLog nothing_yet;  // All three open: only [0, 180] is the same under each.
+  const std::vector<double> a = {10.0, 180.0, 0.0, -0.5, 10.0};
+  EXPECT_EQ(nothing_yet.SettledFrames(0, 5, a.data(), 1), 3);
+  TurnLog within_0_180;
+  within_0_180.Unwrap(0, 20.0);
+  within_0_180.Unwrap(1, 170.0);
+  const std::vector<double> b = {170.0, 190.0};
+  EXPECT_EQ(within_0_180.SettledFrames(0, 2, b.data(), 1), 1);  // 190: signed moves it.
+  within_0_180.Unwrap(2, 200.0);  // Signed no longer open: [0, 360] is settled.
+  const std::vector<double> c = {190.0, 359.0, -1.0, 5.0};
+  EXPECT_EQ(within_0_180.SettledFrames(0, 4, c.data(), 1), 2);
+  TurnLog signed_only;
+  signed_only.Unwrap(0, -20.0);  // Unsigned no longer open: [-180, 180] is settled.
+  const std::vector<double> d = {-179.0, NAN, 179.0, 180.5};
+  EXPECT_EQ(signed_only.SettledFrames(0, 4, d.data(), 1), 3);
+  signed_only.Unwrap(1, 40.0);
+  signed_only.Unwrap(2, 190.0 - 360.0);  // A turn: frames from 2 are 360 lower once wrapped.
+  const std::vector<double> e = {40.0, 190.0, 530.0};          // Frame 2: 530 - 360 = 170.
+  EXPECT_EQ(signed_only.SettledFrames(0, 3, e.data(), 1), 1);  // Frame 1 (turns 0): 190.
+  EXPECT_EQ(signed_only.SettledFrames(2, 1, e.data() + 2, 1), 1);
+  TurnLog neither;
+  neither.Unwrap(0, -10.0);
+  neither.Unwrap(1, 100.0);
+  neither.Unwrap(2, 200.0 - 360.0);
+  neither.Unwrap(3, 250.0);  // Below 0 and above 180: neither convention, any value settled.
+  const std::vector<double> f = {-500.0, 1000.0, 400.0, 250.0};
+  EXPECT_EQ(neither.SettledFrames(0, 4, f.data(), 1), 4);
+}
+
+// The promise: what SettledFrames calls settled while the frames arrive is what RewrapFrames
+// gives it then and once every frame is in. A channel that starts within [0, 180], passes 180
+// (unsigned), with a smoother's lead and a gap; checked after every frame.
+TEST(AnglesTest, ASettledFrameIsWrappedNowAsItWillBeAtTheEnd) {
+  const int64_t frames = 400;
+  std::vector<double> raw(frames), smoothed(frames);
+  for (int64_t f = 0; f < frames; ++f) {
+    raw[static_cast<size_t>(f)] = 90.0 + 0.5 * static_cast<double>(f);  // 90 -> 289.5.
+    if (raw[static_cast<size_t>(f)] >= 360.0) raw[static_cast<size_t>(f)] -= 360.0;
+  }
+  for (int64_t f = 200; f < 210; ++f) raw[static_cast<size_t>(f)] = NAN;
+  TurnLog log;
+  std::vector<double> early(frames, NAN);
+  int64_t settled = 0, most_waiting = 0;
+  for (int64_t f = 0; f < frames; ++f) {
+    const double u = log.Unwrap(f, raw[static_cast<size_t>(f)]);
+    smoothed[static_cast<size_t>(f)] =
+        std::isnan(u) ? smoothed[static_cast<size_t>(f - 1)] : u + 1.5;  // Leads by 1.5.
+    settled += log.SettledFrames(settled, f + 1 - settled, smoothed.data() + settled, 1);
+    most_waiting = std::max(most_waiting, f + 1 - settled);
+    std::vector<double> now(smoothed.begin(), smoothed.begin() + f + 1);
+    log.RewrapFrames(0, f + 1, now.data(), 1);
+    for (int64_t g = 0; g < settled; ++g) {
+      if (std::isnan(early[static_cast<size_t>(g)]))
+        early[static_cast<size_t>(g)] = now[static_cast<size_t>(g)];
+    }
+  }
+  std::vector<double> end = smoothed;
+  log.RewrapFrames(0, frames, end.data(), 1);
+  // Frames 178-180 are above 180 (led) while the inputs are all within [0, 180]: they wait
+  // until frame 181's input passes 180 (unsigned from then on, every value in [0, 360] settles).
+  EXPECT_EQ(most_waiting, 3);
+  EXPECT_EQ(settled, frames);
+  for (int64_t f = 0; f < frames; ++f) {
+    ASSERT_EQ(early[static_cast<size_t>(f)], end[static_cast<size_t>(f)]) << f;
+  }
+  EXPECT_GT(end[350], 180.0);  // Unsigned, not moved to the signed side.
+}
+
 TEST(AnglesTest, StreamingConventionFollowsTheInputsSeenSoFar) {
   // A [0, 360) channel whose first inputs stay within [0, 180]: until one exceeds 180 the
   // streaming rewrap takes the (-180, 180] convention, as documented; offline it is [0, 360).

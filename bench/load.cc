@@ -71,6 +71,10 @@ ABSL_FLAG(bool, declare_frame_count, true,
 ABSL_FLAG(int64_t, frames_per_request, 1, "stream: frames in each StreamFrames request.");
 ABSL_FLAG(std::string, mode, "pingpong",
           "stream: pingpong (one request in flight) or pipelined (up to --window_requests).");
+ABSL_FLAG(bool, clip_read_concurrently, false,
+          "clip: read the responses on a second thread while the chunks are written (else after "
+          "the last write, as smoothctl and the C++ clients do); the half-close to first "
+          "response phase is then 0 when the first came before the half-close.");
 ABSL_FLAG(int32_t, window_requests, 256, "stream, pipelined: most requests in flight a stream.");
 ABSL_FLAG(double, rate, 0,
           "stream: requests a second on each stream, paced (e.g. 120, a mocap frame rate); 0 = "
@@ -254,6 +258,7 @@ struct Load {
   double rate = 0;
   absl::Duration duration, warmup;
   v1::SampleEncoding encoding = v1::SAMPLE_ENCODING_FLOAT64_LE;  // --wire.
+  bool clip_read_concurrently = false;
 };
 
 // What the workers saw; merged after a run.
@@ -370,27 +375,38 @@ int64_t ValuesIn(const google::protobuf::RepeatedField<double>& doubles, const s
          wire::ValueBytes(static_cast<v1::SampleEncoding>(encoding));
 }
 
-// SmoothClip: the header, the pre-built chunks, half-close, read every response.
+// SmoothClip: the header, the pre-built chunks, half-close, and every response read after the
+// last write or, with `concurrently`, on a second thread while the chunks are written.
 void ClipCall(v1::Smoothd::Stub& stub, const std::vector<v1::SmoothClipRequest>& requests,
-              int64_t samples, int64_t value_bytes, Tally& t) {
+              int64_t samples, int64_t value_bytes, bool concurrently, Tally& t) {
   grpc::ClientContext context;
   const Clock::time_point start = Clock::now();
   auto stream = stub.SmoothClip(&context);
+  std::optional<Clock::time_point> first;
+  int64_t received = 0;
+  bool summary = false;
+  auto read_all = [&] {
+    v1::SmoothClipResponse response;
+    while (stream->Read(&response)) {
+      if (!first) first = Clock::now();
+      if (response.has_summary())
+        summary = true;
+      else
+        received += ValuesIn(response.frames().samples(), response.frames().raw_samples(),
+                             response.frames().raw_encoding());
+    }
+  };
+  std::thread reader;
+  if (concurrently) reader = std::thread(read_all);
   bool writing = true;
   for (size_t i = 0; writing && i < requests.size(); ++i) writing = stream->Write(requests[i]);
   stream->WritesDone();
   const Clock::time_point sent = Clock::now();
-  std::optional<Clock::time_point> first;
-  int64_t received = 0;
-  bool summary = false;
-  v1::SmoothClipResponse response;
-  while (stream->Read(&response)) {
-    if (!first) first = Clock::now();
-    if (response.has_summary())
-      summary = true;
-    else
-      received += ValuesIn(response.frames().samples(), response.frames().raw_samples(),
-                           response.frames().raw_encoding());
+  if (concurrently) {
+    reader.join();
+    if (first) first = std::max(*first, sent);  // Phases from the half-close, as below.
+  } else {
+    read_all();
   }
   const grpc::Status status = stream->Finish();
   const Clock::time_point end = Clock::now();
@@ -600,7 +616,7 @@ Result RunOnce(const Load& load, const std::string& filter,
         while (budget.Claim()) {
           if (clip) {
             ClipCall(*stub, clip_requests, load.frames * load.channels,
-                     wire::ValueBytes(load.encoding), t);
+                     wire::ValueBytes(load.encoding), load.clip_read_concurrently, t);
           } else {
             StreamCall(*stub, config, mine, requests, pipelined, load.window_requests, load.rate,
                        static_cast<double>(w) / load.concurrency, budget, t);
@@ -765,6 +781,7 @@ int Main() {
   load.concurrency = absl::GetFlag(FLAGS_concurrency);
   load.connections = absl::GetFlag(FLAGS_connections);
   load.window_requests = absl::GetFlag(FLAGS_window_requests);
+  load.clip_read_concurrently = absl::GetFlag(FLAGS_clip_read_concurrently);
   load.rate = absl::GetFlag(FLAGS_rate);
   load.duration = absl::GetFlag(FLAGS_duration);
   load.warmup = absl::GetFlag(FLAGS_warmup);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <iterator>
 #include <utility>
 
@@ -14,6 +15,7 @@
 #include "server/offline_filter.h"
 #include "server/release_pages.h"
 #include "server/status.h"
+#include "server/stream_gaps.h"
 
 namespace smoothd::server {
 namespace {
@@ -46,15 +48,13 @@ struct ClipSession::Group {
   // wrapped back in place, whole.
   std::vector<double> raw;
   std::optional<ColumnRewrap> rewrap;
-  // Answered as the frames arrive: per column, its filter, and the gap it is in (the gap's
-  // first frame, -1 when in none) and whether the filter has filled it so far.
+  // Answered as the frames arrive: per column, its filter and its gaps so far.
   std::vector<std::unique_ptr<ChannelStream>> streams;
+  std::vector<StreamGaps> gaps;
   std::vector<int64_t> rotation_of;  // Per column: its entry of `rotations`, or -1.
   // Answered as the frames arrive: per entry of `rotations`, the frames before this one are
   // settled (their wrap known).
   std::vector<int64_t> settled;
-  std::vector<int64_t> gap_first;
-  std::vector<bool> gap_filled;
 };
 
 ClipSession::ClipSession(const ServerLimits& limits) : limits_(limits) {}
@@ -178,8 +178,8 @@ absl::Status ClipSession::OnHeader(const v1::ClipHeader& header) {
         if (!stream.ok()) return Prefixed(absl::StrCat(group->plan.field, "."), stream.status());
         group->streams.push_back(*std::move(stream));
       }
-      group->gap_first.assign(static_cast<size_t>(group->width()), -1);
-      group->gap_filled.assign(static_cast<size_t>(group->width()), true);
+      group->gaps.assign(static_cast<size_t>(group->width()), StreamGaps{});
+      for (StreamGaps& gaps : group->gaps) gaps.max_listed = SIZE_MAX;  // A clip lists them all.
       group->result.emplace();
       group->result->reports.resize(static_cast<size_t>(group->width()));
       const std::string gap_fill(group->filter().gap_fill(group->plan.filter));
@@ -321,26 +321,9 @@ void ClipSession::AnswerFrames(Group& group, const double* samples, int64_t coun
       const double y = group.streams[k]->Filter(x, t);
       o[columns[k]] = y;
       group.metrics[k].Add(x, y);
-      int64_t& gap = group.gap_first[k];
-      if (std::isnan(x)) {
-        if (gap < 0) {
-          gap = frame;
-          group.gap_filled[k] = true;
-        }
-        if (std::isnan(y)) group.gap_filled[k] = false;
-      } else if (gap >= 0) {
-        CloseGap(group, k, frame);
-      }
+      group.gaps[k].Add(frame, std::isnan(x), !std::isnan(y));
     }
   }
-}
-
-void ClipSession::CloseGap(Group& group, size_t column, int64_t end) {
-  v1::Gap* gap = group.result->reports[column].add_gaps();
-  gap->set_first_frame(group.gap_first[column]);
-  gap->set_frame_count(end - group.gap_first[column]);
-  gap->set_filled(group.gap_filled[column]);
-  group.gap_first[column] = -1;
 }
 
 // Errors core would report by column index are caught here, by channel name.
@@ -426,8 +409,10 @@ absl::Status ClipSession::Complete(const std::function<bool()>& cancelled) {
     if (cancelled && cancelled()) return absl::CancelledError("cancelled before smoothing ended");
     if (answers_early_) {
       if (absl::Status s = CheckChannels(*group); !s.ok()) return s;
-      for (size_t k = 0; k < group->gap_first.size(); ++k) {
-        if (group->gap_first[k] >= 0) CloseGap(*group, k, frames_);
+      for (size_t k = 0; k < group->gaps.size(); ++k) {
+        for (v1::Gap& gap : group->gaps[k].listed) {
+          *group->result->reports[k].add_gaps() = std::move(gap);
+        }
       }
     } else if (absl::Status s = Smooth(*group); !s.ok()) {
       return s;
@@ -538,6 +523,20 @@ void ClipSession::QueueAnswered() {
   }
 }
 
+// Frames [first, first + count) in `response`, in the response encoding: their ClipFrames,
+// whose arrays the caller writes (a response that held frames before keeps its buffers).
+v1::ClipFrames* ClipSession::StartChunk(int64_t first, int64_t count,
+                                        v1::SmoothClipResponse& response) const {
+  if (!response.has_frames()) response.Clear();
+  v1::ClipFrames* out = response.mutable_frames();
+  out->set_first_frame(first);
+  out->set_frame_count(count);
+  if (response_encoding_ != v1::SAMPLE_ENCODING_REPEATED_DOUBLE) {
+    out->set_raw_encoding(response_encoding_);
+  }
+  return out;
+}
+
 // The next `count` answered frames as a response, their rotation columns wrapped back.
 void ClipSession::AnsweredChunk(int64_t count, v1::SmoothClipResponse& response) {
   const int64_t channels = this->channels();
@@ -554,13 +553,7 @@ void ClipSession::AnsweredChunk(int64_t count, v1::SmoothClipResponse& response)
     }
     frames = chunk_samples_;
   }
-  if (!response.has_frames()) response.Clear();  // Else its buffers are reused.
-  v1::ClipFrames* out = response.mutable_frames();
-  out->set_first_frame(sent_frames_);
-  out->set_frame_count(count);
-  if (response_encoding_ != v1::SAMPLE_ENCODING_REPEATED_DOUBLE) {
-    out->set_raw_encoding(response_encoding_);
-  }
+  v1::ClipFrames* out = StartChunk(sent_frames_, count, response);
   wire::WriteSamples(frames, response_encoding_,
                      {out->mutable_samples(), out->mutable_raw_samples()});
   sent_frames_ += count;
@@ -573,19 +566,13 @@ void ClipSession::NextFrames(v1::SmoothClipResponse& response) {
   const double rate = header_.frame_rate();
   const int64_t first = sent_frames_;
   const int64_t count = std::min(chunk_frames, frames_ - first);
-  if (!response.has_frames()) response.Clear();  // Else its buffers are reused.
-  v1::ClipFrames* out = response.mutable_frames();
-  if (response_encoding_ != v1::SAMPLE_ENCODING_REPEATED_DOUBLE) {
-    out->set_raw_encoding(response_encoding_);
-  }
+  v1::ClipFrames* out = StartChunk(first, count, response);
   // The chunk is gathered frame-major, then written in the response's encoding.
   std::vector<double>& samples = chunk_samples_;
   std::vector<double>* derivatives = chunk_derivatives_;
   const wire::SampleFields derivative_fields[2] = {
       {out->mutable_velocity(), out->mutable_raw_velocity()},
       {out->mutable_acceleration(), out->mutable_raw_acceleration()}};
-  out->set_first_frame(first);
-  out->set_frame_count(count);
   samples.assign(static_cast<size_t>(count * channels), 0.0);
   for (int d = 0; d < derivatives_; ++d) {
     derivatives[d].assign(static_cast<size_t>(count * channels), NAN);

@@ -62,13 +62,13 @@ class ClipSession {
   absl::Status OnHeader(const v1::ClipHeader& header);
   absl::Status OnFrames(const v1::FrameChunk& chunk);
   void AnswerFrames(Group& group, const double* samples, int64_t count, double* out);
-  static void CloseGap(Group& group, size_t column, int64_t end);
   absl::Status CheckChannels(const Group& group) const;
   absl::Status Smooth(Group& group);
   int64_t ChunkFrames() const;
   void NextFrames(v1::SmoothClipResponse& response);
   void QueueAnswered();
   void AnsweredChunk(int64_t count, v1::SmoothClipResponse& response);
+  v1::ClipFrames* StartChunk(int64_t first, int64_t count, v1::SmoothClipResponse& response) const;
   static void TakeRotationMetrics(Group& group, int64_t first, int64_t count, const double* out);
   static void MarkUnfilled(Group& group, int64_t column, int64_t frame);
   v1::ClipSummary Summary() const;

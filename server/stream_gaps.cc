@@ -9,7 +9,7 @@ void StreamGaps::Add(int64_t frame, bool missing, bool filled) {
   }
   if (!open) {
     open = true;
-    if (listed.size() < kMaxListed) {
+    if (listed.size() < max_listed) {
       v1::Gap& gap = listed.emplace_back();
       gap.set_first_frame(frame);
       gap.set_filled(true);

@@ -1,5 +1,6 @@
-// A stream's gap report, one channel at a time: the first kMaxListed runs of missing samples
-// listed, the later ones counted, so that a stream of any length keeps O(1) per channel.
+// A channel's gap report, one sample at a time: the first max_listed runs of missing samples
+// listed, the later ones counted, so that a stream of any length keeps O(1) per channel (a
+// clip answered as it arrives lists them all, as a clip's report does).
 #ifndef SMOOTHD_SERVER_STREAM_GAPS_H_
 #define SMOOTHD_SERVER_STREAM_GAPS_H_
 
@@ -13,6 +14,7 @@ namespace smoothd::server {
 
 struct StreamGaps {
   static constexpr size_t kMaxListed = 1000;
+  size_t max_listed = kMaxListed;
   std::vector<v1::Gap> listed;
   int64_t not_listed = 0;
   bool open = false;  // The last frame was missing: the last run goes on.

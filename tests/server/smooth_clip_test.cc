@@ -275,14 +275,23 @@ TEST_F(SmoothClipTest, ALargeCausalClipReachesAClientThatReadsOnlyAfterItsLastWr
 // a [0, 360) channel whose first half stays within [0, 180] (its convention is known only at
 // the end).
 // 600 frames: a yaw through +-180 with a gap (frames 140-159), a [0, 360) channel whose first
-// half stays within [0, 180], a position; in response chunks of 64 frames.
+// half stays within [0, 180], a position; in response chunks of 64 frames. `unwrapped` is the
+// input as core unwraps it, for the expected values.
 struct RotationClip {
-  FrameMatrix in;
+  static constexpr int64_t kFrames = 600;
+  FrameMatrix in, unwrapped;
   v1::ClipHeader header;
+  std::vector<int64_t> rotations = {0, 1};
+
+  // Core's wrap of `smoothed` (of `unwrapped`) back to the input's convention, in place.
+  void Rewrap(FrameMatrix& smoothed) const {
+    RewrapDegreesColumns(in.data(), smoothed.data(), kFrames, 3, rotations);
+  }
 };
 RotationClip MakeRotationClip(const v1::FilterSpec& filter) {
-  RotationClip clip{FrameMatrix(600, 3), {}};
-  for (int64_t f = 0; f < 600; ++f) {
+  RotationClip clip;
+  clip.in.resize(RotationClip::kFrames, 3);
+  for (int64_t f = 0; f < RotationClip::kFrames; ++f) {
     const double noise = 0.3 * std::sin(977.0 * f);
     const double yaw = 150.0 + 0.2 * static_cast<double>(f) + noise;  // 150 -> 270.
     clip.in(f, 0) = yaw > 180.0 ? yaw - 360.0 : yaw;
@@ -296,22 +305,20 @@ RotationClip MakeRotationClip(const v1::FilterSpec& filter) {
   *clip.header.add_channels() = MakeChannel("x", v1::CHANNEL_KIND_POSITION);
   *clip.header.mutable_filter() = filter;
   clip.header.set_response_chunk_frames(64);
+  clip.unwrapped = clip.in;
+  UnwrapDegreesColumns(clip.unwrapped.data(), RotationClip::kFrames, 3, clip.rotations);
   return clip;
 }
 
 TEST_F(SmoothClipTest, RotationsFilteredAsTheyArriveAreWrappedBackAsAWholeClipIs) {
-  const int64_t frames = 600;
   const RotationClip clip = MakeRotationClip(KalmanSpec());
-  const FrameMatrix& in = clip.in;
-  const ClipCall call = RunClip(stub(), clip.header, in, 50);
+  const ClipCall call = RunClip(stub(), clip.header, clip.in, 50);
   ASSERT_TRUE(call.status.ok()) << StatusText(call.status);
 
-  FrameMatrix unwrapped = in;
-  const std::vector<int64_t> rotations = {0, 1};
-  UnwrapDegreesColumns(unwrapped.data(), frames, 3, rotations);
-  absl::StatusOr<FrameMatrix> want = FilterKalman(ClipView::Of(unwrapped, kRate), KalmanParams{});
+  absl::StatusOr<FrameMatrix> want =
+      FilterKalman(ClipView::Of(clip.unwrapped, kRate), KalmanParams{});
   ASSERT_TRUE(want.ok()) << want.status();
-  RewrapDegreesColumns(in.data(), want->data(), frames, 3, rotations);
+  clip.Rewrap(*want);
   EXPECT_TRUE(BitwiseEqual(call.samples(), Samples(*want)));
   EXPECT_GT((*want)(599, 1), 180.0);  // The unsigned channel stayed unsigned.
   EXPECT_LT((*want)(599, 0), 0.0);    // The yaw went past +180 to the negative side.
@@ -342,25 +349,22 @@ CoreBSpline FitCore(const FrameMatrix& in, const BSplineParams& params) {
 // fitted after the half-close, its curve evaluated and its rotations wrapped back chunk by chunk as
 // it is sent (ColumnRewrap), never evaluated whole; equal to core's unwrap, fit, evaluate, rewrap.
 TEST_F(SmoothClipTest, ABufferedCurvesRotationsAreWrappedBackChunkByChunkAsAWholeClipIs) {
-  const int64_t frames = 600;
   const RotationClip clip = MakeRotationClip(BSplineSpec(40));
-  const FrameMatrix& in = clip.in;
-  const ClipCall call = RunClip(stub(), clip.header, in, 50);
+  const ClipCall call = RunClip(stub(), clip.header, clip.in, 50);
   ASSERT_TRUE(call.status.ok()) << StatusText(call.status);
 
-  FrameMatrix unwrapped = in;
-  const std::vector<int64_t> rotations = {0, 1};
-  UnwrapDegreesColumns(unwrapped.data(), frames, 3, rotations);
   BSplineParams params;
   params.control_points = 40;
-  FrameMatrix want = FitCore(unwrapped, params).samples;
+  FrameMatrix want = FitCore(clip.unwrapped, params).samples;
   const FrameMatrix unwrapped_out = want;
-  RewrapDegreesColumns(in.data(), want.data(), frames, 3, rotations);
+  clip.Rewrap(want);
   EXPECT_TRUE(BitwiseEqual(call.samples(), Samples(want)));
   EXPECT_LT(want(599, 0), 0.0);  // Past +180, wrapped back to the negative side.
   // The yaw's metrics are of the unwrapped signals.
   MetricsAccumulator yaw;
-  for (int64_t f = 0; f < frames; ++f) yaw.Add(unwrapped(f, 0), unwrapped_out(f, 0));
+  for (int64_t f = 0; f < RotationClip::kFrames; ++f) {
+    yaw.Add(clip.unwrapped(f, 0), unwrapped_out(f, 0));
+  }
   EXPECT_EQ(call.summary().results(0).metrics().sm1_after(), yaw.Finish().sm1_after);
   EXPECT_TRUE(call.summary().results(0).unwrapped());
 }

@@ -217,7 +217,7 @@ TEST_F(WireEncodingTest, ResponseChunksStayUnderTheMessageLimitWhateverTheWidth)
   // float64, so a chunk holds 170 frames of the 1 MiB budget; float32 holds 341.
   const FrameMatrix wide = NoisyClip(400, 256);
   v1::ClipHeader header = SimpleHeader(256, BSplineSpec(20, 2));
-  for (const auto [encoding, frames_per_chunk] :
+  for (const auto& [encoding, frames_per_chunk] :
        {std::pair{v1::SAMPLE_ENCODING_FLOAT64_LE, 170}, {v1::SAMPLE_ENCODING_FLOAT32_LE, 341}}) {
     header.set_response_encoding(encoding);
     const ClipCall call = RunClip(server_.stub(), header, wide, 50);

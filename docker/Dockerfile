@@ -18,7 +18,8 @@ RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
       g++ cmake make pkg-config \
       libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto \
-      libeigen3-dev libabsl-dev help2man libgtest-dev libgmock-dev libbenchmark-dev openssl \
+      libeigen3-dev libabsl-dev help2man golang-github-gogo-googleapis-dev prometheus-cpp-dev \
+      libgtest-dev libgmock-dev libbenchmark-dev openssl \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY . .
@@ -29,7 +30,7 @@ RUN cmake -S . -B /build -DCMAKE_BUILD_TYPE=Release -DSMOOTHD_BUILD_TESTS=ON \
 # smoothctl end to end, the scipy comparison: no Python here) and the reliability suite (label
 # "reliability": a minute of soak and faults, run by scripts/test). Any other test that wants
 # shared data skips itself, since CI is unset and SMOOTHD_SHARED names nothing.
-ARG CTEST_EXCLUDE="python_client|python_package|smoothctl_cli|compare_scipy|PaperClip|PaperChannel|RoundTripTest[.]|Cmu0101|SyntheticSinusoidal|OneEuroReference|Shared"
+ARG CTEST_EXCLUDE="python_client|python_package|deploy_manifests|smoothctl_cli|compare_scipy|PaperClip|PaperChannel|RoundTripTest[.]|Cmu0101|SyntheticSinusoidal|OneEuroReference|Shared"
 RUN cd /build \
  && env -u CI SMOOTHD_SHARED=/nonexistent \
       ctest --output-on-failure -j "$(nproc)" --timeout 300 -E "${CTEST_EXCLUDE}" -LE reliability \
@@ -41,7 +42,7 @@ FROM ${BASE_IMAGE} AS runtime
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
       libgrpc++1.51 libgrpc29 libprotobuf32 libabsl20220623 libc-ares2 libre2-9 libssl3 \
-      zlib1g libstdc++6 \
+      libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 libcivetweb1 zlib1g libstdc++6 \
  && rm -rf /var/lib/apt/lists/* /var/cache/apt/*.bin /var/cache/apt/archives/*.deb \
  && groupadd --system --gid 10001 smoothd \
  && useradd --system --uid 10001 --gid 10001 --no-create-home --home-dir /nonexistent \

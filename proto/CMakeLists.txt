@@ -34,3 +34,24 @@ add_library(smoothd_wire ${CMAKE_CURRENT_SOURCE_DIR}/wire_samples.cc)
 target_link_libraries(smoothd_wire PUBLIC smoothd_proto absl::status absl::statusor absl::strings
   absl::span)
 target_include_directories(smoothd_wire PUBLIC ${PROJECT_SOURCE_DIR})
+
+# google.rpc.Status and its standard details (RetryInfo: the delay a client should wait before
+# retrying a RESOURCE_EXHAUSTED), as the status details of an error. Debian ships these protos
+# in golang-github-gogo-googleapis-dev (plain proto3, importing only google/protobuf); generated
+# by hand like health.proto.
+set(SMOOTHD_GOOGLEAPIS_PROTO_DIR /usr/share/gocode/src/github.com/gogo/googleapis
+  CACHE PATH "Where google/rpc/status.proto and error_details.proto are")
+set(rpc_out ${CMAKE_CURRENT_BINARY_DIR}/google/rpc)
+set(rpc_protos ${SMOOTHD_GOOGLEAPIS_PROTO_DIR}/google/rpc/status.proto
+  ${SMOOTHD_GOOGLEAPIS_PROTO_DIR}/google/rpc/error_details.proto)
+add_custom_command(
+  OUTPUT ${rpc_out}/status.pb.cc ${rpc_out}/status.pb.h ${rpc_out}/error_details.pb.cc
+         ${rpc_out}/error_details.pb.h
+  COMMAND protobuf::protoc -I ${SMOOTHD_GOOGLEAPIS_PROTO_DIR} -I /usr/include
+          --cpp_out ${CMAKE_CURRENT_BINARY_DIR} ${rpc_protos}
+  DEPENDS ${rpc_protos}
+  COMMENT "Generating google.rpc (Status, RetryInfo)")
+add_library(smoothd_rpc_status ${rpc_out}/status.pb.cc ${rpc_out}/error_details.pb.cc)
+target_link_libraries(smoothd_rpc_status PUBLIC protobuf::libprotobuf)
+target_include_directories(smoothd_rpc_status PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+target_compile_options(smoothd_rpc_status PRIVATE -w)  # Generated code.

@@ -6,6 +6,8 @@ add_library(smoothd_server_lib
   capabilities.cc
   channel_plan.cc
   clip_session.cc
+  memory_budget.cc
+  memory_pool.cc
   offline_filter.cc
   rpc_log.cc
   server.cc
@@ -19,9 +21,17 @@ add_library(smoothd_server_lib
   ${filter_descriptors}
 )
 target_include_directories(smoothd_server_lib PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(smoothd_server_lib PUBLIC smoothd_core smoothd_proto smoothd_wire smoothd_version
-  gRPC::grpc++ gRPC::grpc++_reflection absl::flat_hash_map absl::function_ref absl::time
+target_link_libraries(smoothd_server_lib PUBLIC smoothd_core smoothd_proto smoothd_rpc_status
+  smoothd_wire smoothd_version smoothd_metrics gRPC::grpc++ gRPC::grpc++_reflection
+  gRPC::grpcpp_channelz absl::flat_hash_map absl::function_ref absl::random_random absl::time
   absl::strings)
+
+# The Prometheus metrics (metrics.h): prometheus-cpp, and civetweb-cpp for the callback
+# that hears why it could not listen.
+add_library(smoothd_metrics metrics.cc)
+target_include_directories(smoothd_metrics PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(smoothd_metrics PUBLIC gRPC::grpc++ absl::status absl::strings absl::time
+  PRIVATE prometheus-cpp::core prometheus-cpp::pull civetweb::civetweb-cpp smoothd_version)
 
 add_executable(smoothd smoothd_main.cc)
 target_link_libraries(smoothd PRIVATE smoothd_server_lib absl::flags absl::flags_parse

@@ -4,17 +4,20 @@ SMOOTHD_ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 SMOOTHD_BUILD=${SMOOTHD_BUILD:-$SMOOTHD_ROOT/build}
 
 # Debian bookworm packages. What building and running smoothd and smoothctl needs (scripts/run):
-# the toolchain, the libraries, grpc-proto (the health service's proto) and help2man (the man
-# pages, written at build time).
+# the toolchain, the libraries (prometheus-cpp for the metrics), grpc-proto (the health service's
+# proto), golang-github-gogo-googleapis-dev (google/rpc/status.proto and error_details.proto:
+# the retry hint of a refusal) and help2man (the man pages, written at build time).
 SMOOTHD_PACKAGES=(
   g++ cmake make pkg-config
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto
-  libeigen3-dev libabsl-dev help2man
+  libeigen3-dev libabsl-dev help2man golang-github-gogo-googleapis-dev prometheus-cpp-dev
 )
 # What the tests add (scripts/test): GoogleTest and Google Benchmark; Debian's Python with numpy,
 # scipy and grpcio for the reference computations and the Python client test; pip, setuptools
 # and wheel install clients/python (its stubs from protoc and grpc_python_plugin, the health
-# service's from grpc-proto), pytest runs its tests, matplotlib its example; openssl makes the
+# service's from grpc-proto), pytest runs its tests, matplotlib its example, prometheus-client
+# parses the scraped metrics (tests/cli/operations_test.py), yaml reads the deployment
+# manifests (tests/deploy); openssl makes the
 # security tests' certificates; Chromium renders the study report (tests/cli); dpkg-dev
 # (dpkg-shlibdeps), file and debootstrap make and check the Debian packages
 # (packaging/test-packages.sh). scripts/fuzz installs clang-14 and libclang-rt-14-dev itself.
@@ -22,6 +25,7 @@ SMOOTHD_TEST_PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-numpy python3-scipy python3-grpcio python3-protobuf
   python3-pip python3-setuptools python3-wheel python3-pytest python3-matplotlib
+  python3-prometheus-client python3-yaml
   openssl chromium dpkg-dev file debootstrap
 )
 

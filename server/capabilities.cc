@@ -88,6 +88,9 @@ v1::Capabilities MakeCapabilities(const ServerLimits& limits) {
   l->set_idle_timeout_seconds(limits.idle_timeout == absl::InfiniteDuration()
                                   ? 0.0
                                   : absl::ToDoubleSeconds(limits.idle_timeout));
+  l->set_memory_budget_bytes(limits.memory_budget);
+  l->set_memory_budget_source(limits.memory_budget_source);
+  l->set_memory_wait_seconds(absl::ToDoubleSeconds(limits.memory_wait));
   for (v1::SampleEncoding encoding : wire::SupportedEncodings())
     caps.add_sample_encodings(encoding);
   return caps;

@@ -485,6 +485,68 @@ void ClipSession::MarkUnfilled(Group& group, int64_t column, int64_t frame) {
   if (frame < gap.first_frame() + gap.frame_count()) gap.set_filled(false);
 }
 
+int64_t ClipSession::HeldBytes(int64_t frames) const {
+  if (channels() == 0) return 0;  // Before the header: nothing held yet.
+  constexpr int64_t kDouble = sizeof(double);
+  int64_t per_frame = 0;
+  for (const auto& group : groups_) {
+    int64_t per_sample = 0;
+    if (answers_early_) {
+      per_sample = kDouble;  // answered_: the frames filtered, until they are given out.
+    } else {
+      const bool accumulating = group->accumulator != nullptr;
+      per_sample = group->filter().working_bytes_per_sample(group->plan.filter, accumulating);
+      if (!accumulating) per_sample += kDouble;              // input.
+      if (!group->rotations.empty()) per_sample += kDouble;  // raw, for the rewrap.
+    }
+    per_frame += per_sample * group->width();
+  }
+  // Answered as they arrive, the frames given out as responses are no longer the session's
+  // (the service counts the responses waiting to be written).
+  const int64_t kept = answers_early_ ? std::max<int64_t>(0, frames - sent_frames_) : frames;
+  // Responses: kQueued being made or written and as many kept to be refilled (service.cc),
+  // each of ChunkFrames() frames of every array.
+  const int64_t response = std::min(frames, ChunkFrames()) * channels() * (1 + derivatives_) *
+                           wire::ValueBytes(response_encoding_ == v1::SAMPLE_ENCODING_UNSPECIFIED
+                                                ? v1::SAMPLE_ENCODING_FLOAT64_LE
+                                                : response_encoding_);
+  constexpr int64_t kPerChannel = 1024;  // Names, plans, metrics, reports.
+  return kept * per_frame + 4 * (response + kResponseFramingBytes) + channels() * kPerChannel;
+}
+
+int64_t ClipSession::ResponseBytes() const {
+  if (channels() == 0) return 0;
+  return ChunkFrames() * channels() * (1 + derivatives_) *
+             wire::ValueBytes(response_encoding_ == v1::SAMPLE_ENCODING_UNSPECIFIED
+                                  ? v1::SAMPLE_ENCODING_FLOAT64_LE
+                                  : response_encoding_) +
+         kResponseFramingBytes;
+}
+
+int64_t ClipSession::FramesIn(const v1::FrameChunk& chunk) const {
+  const int64_t channels = this->channels();
+  if (channels == 0) return 0;
+  const int64_t values = chunk.samples_size() > 0
+                             ? chunk.samples_size()
+                             : static_cast<int64_t>(chunk.raw_samples().size()) /
+                                   std::max<int64_t>(1, wire::ValueBytes(chunk.raw_encoding()));
+  return values / channels;
+}
+
+std::vector<std::pair<std::string, int64_t>> ClipSession::channels_by_filter() const {
+  std::vector<std::pair<std::string, int64_t>> out;
+  for (const auto& group : groups_) {
+    const std::string name(group->filter().name());
+    auto it = std::find_if(out.begin(), out.end(), [&](const auto& e) { return e.first == name; });
+    if (it == out.end()) {
+      out.emplace_back(name, group->width());
+    } else {
+      it->second += group->width();
+    }
+  }
+  return out;
+}
+
 int64_t ClipSession::ChunkFrames() const {
   if (header_.response_chunk_frames() > 0) return header_.response_chunk_frames();
   const int64_t arrays = 1 + derivatives_;

@@ -10,6 +10,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "absl/functional/function_ref.h"
@@ -50,6 +51,18 @@ class ClipSession {
   // (which ends the work: CANCELLED).
   using Sender = absl::FunctionRef<bool(const v1::SmoothClipResponse&)>;
   absl::Status Finish(Sender send, const std::function<bool()>& cancelled = nullptr);
+
+  // The memory budget's estimate of what the session holds once `frames` frames are in (after
+  // the header): the samples it keeps, the filters' outputs and work, the responses it makes
+  // ahead of the writes, its per-channel state.
+  int64_t HeldBytes(int64_t frames) const;
+  // The bytes of one response of frames (ChunkFrames() of every array).
+  int64_t ResponseBytes() const;
+  // The frames a chunk carries (0 when its samples are not whole frames: OnRequest says why).
+  int64_t FramesIn(const v1::FrameChunk& chunk) const;
+  int64_t declared_frames() const { return header_.frame_count(); }
+  // Channels per filter (name, channels), for the metrics' samples by filter.
+  std::vector<std::pair<std::string, int64_t>> channels_by_filter() const;
 
   // For the RPC log.
   int64_t frames() const { return frames_; }

@@ -4,6 +4,7 @@
 #define SMOOTHD_SERVER_LIMITS_H_
 
 #include <cstdint>
+#include <string>
 
 #include "absl/time/time.h"
 
@@ -18,6 +19,13 @@ struct ServerLimits {
   int64_t max_concurrent_streams = 128;  // SmoothClip + StreamFilter calls at once.
   // A stream that neither sends a request nor takes a response for this long is cancelled.
   absl::Duration idle_timeout = absl::Seconds(60);
+  // What the calls in flight may hold together (server/memory_budget.h): 0 = no budget (the
+  // in-process tests' default; smoothd always sets one). `memory_budget_source` says how it
+  // was chosen, for GetCapabilities and the log.
+  int64_t memory_budget = 0;
+  std::string memory_budget_source;
+  // How long a SmoothClip that does not fit waits for room before it is refused.
+  absl::Duration memory_wait = absl::Seconds(2);
 };
 
 }  // namespace smoothd::server

@@ -6,15 +6,21 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
+#include "grpcpp/ext/channelz_service_plugin.h"
 #include "grpcpp/ext/proto_server_reflection_plugin.h"
 #include "grpcpp/health_check_service_interface.h"
 #include "grpcpp/resource_quota.h"
+#include "server/memory_budget.h"
 
 namespace smoothd::server {
 
 namespace {
 constexpr char kServiceName[] = "smoothd.v1.Smoothd";
+
+int ClampedMilliseconds(absl::Duration d) {
+  return static_cast<int>(std::clamp<int64_t>(absl::ToInt64Milliseconds(d), 1, INT32_MAX));
 }
+}  // namespace
 
 absl::StatusOr<std::unique_ptr<SmoothdServer>> SmoothdServer::Start(const ServerOptions& options) {
   const size_t colon = options.listen.rfind(':');
@@ -29,8 +35,14 @@ absl::StatusOr<std::unique_ptr<SmoothdServer>> SmoothdServer::Start(const Server
   if (!credentials.ok()) return credentials.status();
   s->service_ = std::make_unique<SmoothdService>(options.limits, options.log_rpcs, options.tokens);
 
+  if (!options.metrics_listen.empty()) {
+    if (absl::Status m = s->service_->metrics().Serve(options.metrics_listen); !m.ok()) return m;
+  }
+
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  // Plugins are taken when the builder is made: channelz's first.
+  if (options.channelz) grpc::channelz::experimental::InitChannelzService();
   grpc::ServerBuilder builder;
   builder.AddListeningPort(options.listen, *credentials, &s->port_);
   builder.RegisterService(s->service_.get());
@@ -51,8 +63,24 @@ absl::StatusOr<std::unique_ptr<SmoothdServer>> SmoothdServer::Start(const Server
   builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 20'000);
   builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS, 10'000);
   builder.AddChannelArgument(GRPC_ARG_HTTP2_MAX_PING_STRIKES, 2);
+  if (options.max_connection_age != absl::InfiniteDuration()) {
+    builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_AGE_MS,
+                               ClampedMilliseconds(options.max_connection_age));
+    if (options.max_connection_age_grace != absl::InfiniteDuration()) {
+      builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_AGE_GRACE_MS,
+                                 ClampedMilliseconds(options.max_connection_age_grace));
+    }
+  }
+  if (options.channelz) builder.AddChannelArgument(GRPC_ARG_ENABLE_CHANNELZ, 1);
   grpc::ResourceQuota quota("smoothd");
   quota.SetMaxThreads(threads);
+  // gRPC's own buffers (reads, writes, HPACK) are bounded by a share of the budget; the calls
+  // reserve theirs from the service's pool. gRPC meets an exhausted quota by closing
+  // connections, calls and all: the quota is a last resort, never the budget's working limit.
+  if (options.limits.memory_budget > 0) {
+    quota.Resize(static_cast<size_t>(
+        TransportQuota(options.limits.memory_budget, options.limits.max_message_bytes)));
+  }
   builder.SetResourceQuota(quota);
   s->server_ = builder.BuildAndStart();
   if (s->server_ == nullptr || s->port_ == 0) {

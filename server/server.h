@@ -23,6 +23,14 @@ struct ServerOptions {
   bool log_rpcs = true;
   TlsFiles tls;                     // Plaintext when empty.
   std::vector<std::string> tokens;  // Bearer tokens accepted; none = no token needed.
+  // Prometheus metrics served at http://<metrics_listen>/metrics; empty = none.
+  std::string metrics_listen;
+  // A connection older than this is sent GOAWAY, so that the client reconnects (and may reach
+  // a replica added since); its calls under way get `max_connection_age_grace` to finish.
+  // Infinite = never.
+  absl::Duration max_connection_age = absl::InfiniteDuration();
+  absl::Duration max_connection_age_grace = absl::InfiniteDuration();
+  bool channelz = false;  // The grpc.channelz.v1 service, for grpcdebug and the like.
 };
 
 class SmoothdServer {
@@ -30,7 +38,8 @@ class SmoothdServer {
   static absl::StatusOr<std::unique_ptr<SmoothdServer>> Start(const ServerOptions& options);
 
   int port() const { return port_; }
-  std::string address() const;  // host:port as listened on.
+  std::string address() const;                                     // host:port as listened on.
+  int metrics_port() const { return service_->metrics().port(); }  // 0 = not served.
 
   // Graceful stop: health NOT_SERVING, new SmoothClip and StreamFilter calls refused
   // (UNAVAILABLE), those under way given until `drain_timeout` to finish; then everything

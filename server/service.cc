@@ -30,6 +30,23 @@ bool Ended(const grpc::ServerContextBase& context) {
   return context.IsCancelled() || std::chrono::system_clock::now() >= context.deadline();
 }
 
+// What a client refused for max_concurrent_streams is told to wait before it retries.
+constexpr absl::Duration kBusyRetryDelay = absl::Milliseconds(500);
+
+// A call's fixed share of the memory budget besides its session's: the reactor, its contexts,
+// the parsing of a small message.
+constexpr int64_t kCallBytes = 64 << 10;
+
+// The messages a call holds at once, as multiples of the largest request it has sent: the one
+// being read, the one being taken, a raw chunk decoded (up to twice its bytes, from float32),
+// and the response made of it.
+constexpr int64_t kMessageCopies = 5;
+
+// Per RESOURCE_EXHAUSTED or UNAVAILABLE, the refusal reason the metrics count.
+void CountRefusal(ServerMetrics& metrics, const grpc::Status& status) {
+  if (status.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED) metrics.Refused("memory");
+}
+
 }  // namespace
 
 class SmoothdService::StreamSlot {
@@ -38,14 +55,16 @@ class SmoothdService::StreamSlot {
     if (service_.draining_.load()) {
       status_ = grpc::Status(grpc::StatusCode::UNAVAILABLE,
                              "server is shutting down; retry on another replica");
+      reason_ = "draining";
       return;
     }
     if (service_.active_.fetch_add(1) >= service_.limits_.max_concurrent_streams) {
       service_.active_.fetch_sub(1);
-      status_ = grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
-                             absl::StrFormat("server busy: max_concurrent_streams = %d calls "
-                                             "are under way; retry later",
-                                             service_.limits_.max_concurrent_streams));
+      status_ = RetryableExhausted(absl::StrFormat("server busy: max_concurrent_streams = %d calls "
+                                                   "are under way; retry later",
+                                                   service_.limits_.max_concurrent_streams),
+                                   kBusyRetryDelay);
+      reason_ = "concurrency";
       return;
     }
     held_ = true;
@@ -55,11 +74,13 @@ class SmoothdService::StreamSlot {
   }
   bool held() const { return held_; }
   const grpc::Status& status() const { return status_; }
+  const char* reason() const { return reason_; }  // The metrics' refusal reason.
 
  private:
   SmoothdService& service_;
   bool held_ = false;
   grpc::Status status_;
+  const char* reason_ = "";
 };
 
 // What every streaming call does around its work, written once: the bearer token checked, one
@@ -74,14 +95,22 @@ class SmoothdService::Call {
         context_(context),
         method_(method),
         sizes_([&session] {
-          return Sizes{session.frames(), session.channels(), session.filters()};
+          return Sizes{session.frames(), session.channels(), session.filters(),
+                       session.channels_by_filter()};
         }),
+        request_id_(RequestId(*context)),
         start_(absl::Now()) {
+    context->AddInitialMetadata(std::string(kRequestIdKey), request_id_);
+    service.metrics_.CallStarted(method_);
     refusal_ = Authorize(*context, service.tokens_);
-    if (!refusal_.ok()) return;
+    if (!refusal_.ok()) {
+      service.metrics_.Refused("unauthenticated");
+      return;
+    }
     slot_.emplace(service);
     if (!slot_->held()) {
       refusal_ = slot_->status();
+      service.metrics_.Refused(slot_->reason());
       return;
     }
     watch_.emplace(service.watchdog_, context);
@@ -90,18 +119,35 @@ class SmoothdService::Call {
   // Not OK when the call may not run: UNAUTHENTICATED, RESOURCE_EXHAUSTED, UNAVAILABLE.
   const grpc::Status& refusal() const { return refusal_; }
   Watchdog::Watch& watch() { return *watch_; }
+  MemoryPool::Reservation& memory() { return memory_; }
 
-  // Ends the call with `status` (or, when the watchdog ended it, the idle timeout's), logged.
+  // Ends the call with `status` (or, when the watchdog ended it, the idle timeout's), logged
+  // and counted.
   grpc::Status End(grpc::Status status) {
     if (watch_.has_value() && watch_->timed_out()) status = service_.IdleStatus();
-    if (service_.log_rpcs_) {
-      const Sizes sizes = sizes_();
-      LogRpc({method_, context_->peer(), sizes.frames, sizes.channels, sizes.filters,
-              absl::Now() - start_, status});
+    const absl::Duration took = absl::Now() - start_;
+    const Sizes sizes = sizes_();
+    if (status.ok()) {
+      for (const auto& [filter, channels] : sizes.by_filter) {
+        service_.metrics_.Smoothed(filter, sizes.frames, sizes.frames * channels);
+      }
     }
-    // The slot is free before the client has the status (a reactor lives on until gRPC has
-    // sent it), so that a client that saw its call end can count on the room it left.
+    if (service_.log_rpcs_) {
+      LogRpc({method_, context_->peer(), sizes.frames, sizes.channels, sizes.filters, took, status,
+              request_id_});
+    }
+    service_.metrics_.CallEnded(method_, status.error_code(), took);
+    if (status.ok() && method_ == "SmoothClip") {  // The running mean: 1/8 of the newest.
+      const int64_t ms = absl::ToInt64Milliseconds(took);
+      int64_t mean = service_.clip_ms_.load();
+      while (!service_.clip_ms_.compare_exchange_weak(mean, mean + (ms - mean) / 8)) {
+      }
+    }
+    // The slot and the memory are free before the client has the status (a reactor lives on
+    // until gRPC has sent it), so that a client that saw its call end can count on the room it
+    // left.
     slot_.reset();
+    memory_.Release();
     return status;
   }
 
@@ -109,15 +155,18 @@ class SmoothdService::Call {
   struct Sizes {
     int64_t frames, channels;
     std::string filters;
+    std::vector<std::pair<std::string, int64_t>> by_filter;
   };
   SmoothdService& service_;
   grpc::ServerContextBase* context_;
   absl::string_view method_;
   std::function<Sizes()> sizes_;
+  std::string request_id_;
   absl::Time start_;
   grpc::Status refusal_;
   std::optional<StreamSlot> slot_;
   std::optional<Watchdog::Watch> watch_;
+  MemoryPool::Reservation memory_{service_.memory_};
 };
 
 // SmoothClip, top to bottom: the header and the chunks, each handed to the worker pool as it
@@ -246,11 +295,71 @@ class SmoothdService::ClipReactor final
   }
 
   // The work, one task at a time. Each ends under the lock, handing over what it made.
+  // A request is taken once what the call will then hold is reserved: after the header (whose
+  // declared frame count reserves the whole clip at once), before a chunk.
   void TakeRequest() {
-    const absl::Status s = session_.OnRequest(request_);
+    largest_request_ = std::max(largest_request_, static_cast<int64_t>(request_.ByteSizeLong()));
+    if (request_.has_header()) {
+      const absl::Status s = session_.OnRequest(request_);
+      if (!s.ok()) {
+        std::deque<v1::SmoothClipResponse> none;
+        Done(s, none);
+        return;
+      }
+      Reserve(session_.declared_frames(), [this] { Took(absl::OkStatus()); });
+      return;
+    }
+    const int64_t frames =
+        request_.has_frames() ? session_.frames() + session_.FramesIn(request_.frames()) : 0;
+    Reserve(frames, [this] { Took(session_.OnRequest(request_)); });
+  }
+  void Took(const absl::Status& s) {
     std::deque<v1::SmoothClipResponse> made;
     for (v1::SmoothClipResponse r; s.ok() && session_.Next(r);) made.push_back(std::move(r));
     Done(s, made);
+  }
+  // Grows the call's reservation to what it holds with `frames` frames in, then `next`. What
+  // does not fit at once waits, up to --memory_wait, on a thread of its own (never one of the
+  // pool's); what does not fit then is refused.
+  template <typename Next>
+  void Reserve(int64_t frames, Next next) {
+    int64_t waiting = 0;  // Responses beyond the kQueued made ahead (a client not reading).
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      waiting = static_cast<int64_t>(queue_.size()) - static_cast<int64_t>(kQueued);
+    }
+    const int64_t bytes = kCallBytes + kMessageCopies * largest_request_ +
+                          session_.HeldBytes(frames) +
+                          std::max<int64_t>(0, waiting) * session_.ResponseBytes();
+    const std::string what =
+        absl::StrFormat("this clip (%d frames x %d channels)", frames, session_.channels());
+    const absl::Duration hint = service_.MemoryRetryDelay();
+    grpc::Status s = call_.memory().GrowTo(bytes, what, absl::ZeroDuration(), nullptr, hint);
+    if (s.ok()) {
+      next();
+      return;
+    }
+    if (s.error_details().empty() || service_.limits_.memory_wait <= absl::ZeroDuration()) {
+      Refuse(s);
+      return;
+    }
+    std::thread([this, bytes, what, hint, next] {
+      grpc::Status s = call_.memory().GrowTo(
+          bytes, what, service_.limits_.memory_wait, [this] { return context_->IsCancelled(); },
+          hint);
+      if (s.ok()) {
+        next();
+      } else {
+        Refuse(s);
+      }
+    }).detach();
+  }
+  void Refuse(const grpc::Status& s) {
+    CountRefusal(service_.metrics_, s);
+    std::unique_lock<std::mutex> lock(mu_);
+    working_ = false;
+    if (!error_.has_value()) error_ = s;
+    Advance(lock);
   }
   void CompleteClip() {
     const absl::Status s = session_.Complete([this] { return context_->IsCancelled(); });
@@ -286,6 +395,7 @@ class SmoothdService::ClipReactor final
   Call call_;                       // After the session, whose sizes it logs.
   v1::SmoothClipRequest incoming_;  // Being read.
   v1::SmoothClipRequest request_;   // Being taken by the session.
+  int64_t largest_request_ = 0;     // Bytes, of the requests taken so far.
 
   std::mutex mu_;
   bool reading_ = false, read_ready_ = false, uploaded_ = false;
@@ -308,7 +418,8 @@ class SmoothdService::StreamReactor final
     : public grpc::ServerBidiReactor<v1::StreamFilterRequest, v1::StreamFilterResponse> {
  public:
   StreamReactor(SmoothdService& service, grpc::CallbackServerContext* context)
-      : context_(context),
+      : service_(service),
+        context_(context),
         session_(service.limits_),
         call_(service, context, "StreamFilter", session_) {
     if (!call_.refusal().ok()) {
@@ -324,6 +435,11 @@ class SmoothdService::StreamReactor final
       return;
     }
     call_.watch().Progress();
+    if (grpc::Status s = Reserve(); !s.ok()) {
+      CountRefusal(service_.metrics_, s);
+      End(s);
+      return;
+    }
     bool answered = false;
     if (absl::Status s = session_.OnRequest(request_, response_, answered); !s.ok()) {
       End(ToGrpcStatus(s));
@@ -364,17 +480,39 @@ class SmoothdService::StreamReactor final
 
   void End(grpc::Status status) { Finish(call_.End(std::move(status))); }
 
+  // Before a request is taken, what the stream will then hold: its channels' state (from the
+  // configuration on) and its messages. A stream that does not fit is refused at once: it
+  // would hold a gRPC thread while it waited.
+  grpc::Status Reserve() {
+    const int64_t size = static_cast<int64_t>(request_.ByteSizeLong());
+    if (request_.has_config()) channels_ = request_.config().channels_size();
+    if (size <= largest_request_ && !request_.has_config()) return grpc::Status::OK;
+    largest_request_ = std::max(largest_request_, size);
+    return call_.memory().GrowTo(
+        kCallBytes + kMessageCopies * largest_request_ + StreamSession::HeldBytes(channels_),
+        absl::StrFormat("this stream (%d channels)", channels_), absl::ZeroDuration(), nullptr,
+        service_.MemoryRetryDelay());
+  }
+
+  SmoothdService& service_;
   grpc::CallbackServerContext* const context_;
   StreamSession session_;
   Call call_;  // After the session, whose sizes it logs.
   v1::StreamFilterRequest request_;
   v1::StreamFilterResponse response_;  // Filled in place, request after request.
   v1::StreamFilterResponse last_;      // The summary.
+  int64_t largest_request_ = 0;        // Bytes, of the requests taken so far.
+  int64_t channels_ = 0;               // Configured.
 };
 
 grpc::ServerBidiReactor<v1::StreamFilterRequest, v1::StreamFilterResponse>*
 SmoothdService::StreamFilter(grpc::CallbackServerContext* context) {
   return new StreamReactor(*this, context);
+}
+
+absl::Duration SmoothdService::MemoryRetryDelay() const {
+  return std::clamp(absl::Milliseconds(clip_ms_.load()), absl::Milliseconds(250),
+                    absl::Seconds(30));
 }
 
 grpc::Status SmoothdService::IdleStatus() const {
@@ -388,11 +526,21 @@ grpc::Status SmoothdService::GetCapabilities(grpc::ServerContext* context,
                                              const v1::GetCapabilitiesRequest* /*request*/,
                                              v1::Capabilities* response) {
   const absl::Time start = absl::Now();
+  const std::string request_id = RequestId(*context);
+  context->AddInitialMetadata(std::string(kRequestIdKey), request_id);
+  metrics_.CallStarted("GetCapabilities");
   grpc::Status status = Authorize(*context, tokens_);
-  if (status.ok()) *response = MakeCapabilities(limits_);
-  if (log_rpcs_) {
-    LogRpc({"GetCapabilities", context->peer(), 0, 0, "", absl::Now() - start, status});
+  if (status.ok()) {
+    *response = MakeCapabilities(limits_);
+    response->mutable_limits()->set_memory_reserved_bytes(memory_.reserved());
+  } else {
+    metrics_.Refused("unauthenticated");
   }
+  const absl::Duration took = absl::Now() - start;
+  if (log_rpcs_) {
+    LogRpc({"GetCapabilities", context->peer(), 0, 0, "", took, status, request_id});
+  }
+  metrics_.CallEnded("GetCapabilities", status.error_code(), took);
   return status;
 }
 

@@ -1,5 +1,6 @@
 // The smoothd.v1.Smoothd service: one thin handler per RPC over ClipSession and
-// StreamSession, with the concurrency limit, draining, and the RPC log.
+// StreamSession, with the concurrency limit, the memory budget, draining, the request id, the
+// metrics and the RPC log.
 #ifndef SMOOTHD_SERVER_SERVICE_H_
 #define SMOOTHD_SERVER_SERVICE_H_
 
@@ -11,6 +12,9 @@
 
 #include "grpcpp/grpcpp.h"
 #include "server/limits.h"
+#include "server/memory_budget.h"
+#include "server/memory_pool.h"
+#include "server/metrics.h"
 #include "server/watchdog.h"
 #include "server/worker_pool.h"
 #include "smoothd/v1/smoothd.grpc.pb.h"
@@ -28,7 +32,11 @@ class SmoothdService final
       : limits_(limits),
         log_rpcs_(log_rpcs),
         tokens_(std::move(tokens)),
-        watchdog_(limits.idle_timeout) {}
+        watchdog_(limits.idle_timeout),
+        memory_(CallShare(limits.memory_budget),
+                [this](int64_t reserved) { metrics_.SetMemory(reserved, limits_.memory_budget); }) {
+    metrics_.SetMemory(0, limits_.memory_budget);
+  }
 
   grpc::ServerBidiReactor<v1::SmoothClipRequest, v1::SmoothClipResponse>* SmoothClip(
       grpc::CallbackServerContext* context) override;
@@ -43,6 +51,12 @@ class SmoothdService final
   void BeginDrain() { draining_.store(true); }
   int64_t active_streams() const { return active_.load(); }
 
+  ServerMetrics& metrics() { return metrics_; }
+  const MemoryPool& memory() const { return memory_; }
+  // What a client refused for memory is told to wait: about the time this server's clips take
+  // (a running mean of the last ones that succeeded, from 250 ms to 30 s; 1 s before the first).
+  absl::Duration MemoryRetryDelay() const;
+
  private:
   class StreamSlot;                 // Holds one of max_concurrent_streams while a call runs.
   class Call;                       // What every streaming call does around its work.
@@ -54,6 +68,9 @@ class SmoothdService final
   const bool log_rpcs_;
   const std::vector<std::string> tokens_;  // Never logged.
   Watchdog watchdog_;
+  ServerMetrics metrics_;
+  MemoryPool memory_;  // CallShare of the budget: what the calls in flight reserve.
+  std::atomic<int64_t> clip_ms_{absl::ToInt64Milliseconds(kMemoryRetryDelay)};  // Running mean.
   std::atomic<bool> draining_{false};
   std::atomic<int64_t> active_{0};
   WorkerPool workers_{0};  // SmoothClip's work on its chunks and responses; one thread a core.

@@ -14,6 +14,7 @@
 #include "absl/flags/usage_config.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/time.h"
+#include "server/memory_budget.h"
 #include "server/rpc_log.h"
 #include "server/server.h"
 #include "smoothd_version.h"
@@ -39,6 +40,26 @@ ABSL_FLAG(bool, log_rpcs, true, "One JSON line per RPC on stderr.");
 ABSL_FLAG(absl::Duration, idle_timeout, smoothd::server::ServerLimits{}.idle_timeout,
           "A stream that neither sends a request nor takes a response for this long is "
           "cancelled (0 = never).");
+ABSL_FLAG(std::string, memory_budget, "",
+          "Memory the calls in flight may hold together: bytes with a unit (800Mi, 2G, 1.5GiB) "
+          "or a share (70%) of the memory the process may use (its cgroup's limit, else the "
+          "machine's). Empty = 70%. A quarter bounds gRPC's own buffers; a call that does not "
+          "fit in the rest waits --memory_wait, then is refused RESOURCE_EXHAUSTED with a retry "
+          "hint.");
+ABSL_FLAG(absl::Duration, memory_wait, smoothd::server::ServerLimits{}.memory_wait,
+          "How long a SmoothClip that does not fit the memory budget waits for room before it "
+          "is refused.");
+ABSL_FLAG(std::string, metrics_listen, "",
+          "host:port to serve Prometheus metrics on (GET /metrics); empty = none. "
+          "E.g. 0.0.0.0:9090 in a container.");
+ABSL_FLAG(absl::Duration, max_connection_age, absl::InfiniteDuration(),
+          "Send GOAWAY to a connection this old, so that its client reconnects (and reaches "
+          "replicas added since); inf = never.");
+ABSL_FLAG(absl::Duration, max_connection_age_grace, absl::InfiniteDuration(),
+          "After --max_connection_age, how long the connection's calls under way may take "
+          "before they are cancelled; inf = as long as they need.");
+ABSL_FLAG(bool, channelz, false,
+          "Serve grpc.channelz.v1 (connection and call statistics, for grpcdebug) on --listen.");
 ABSL_FLAG(std::string, tls_cert, "",
           "PEM certificate chain: serve TLS (with --tls_key); plaintext otherwise.");
 ABSL_FLAG(std::string, tls_key, "", "PEM private key of --tls_cert.");
@@ -72,6 +93,7 @@ int main(int argc, char** argv) {
     }
   }
   absl::ParseCommandLine(argc, argv);
+  smoothd::server::RouteGrpcLogs();
 
   // Block the stop signals before any thread starts, then wait for them on this thread.
   sigset_t stop_signals;
@@ -99,6 +121,27 @@ int main(int argc, char** argv) {
     }
     options.tokens = *std::move(tokens);
   }
+  absl::StatusOr<smoothd::server::MemoryBudget> budget =
+      smoothd::server::ResolveMemoryBudget(absl::GetFlag(FLAGS_memory_budget));
+  if (!budget.ok()) {
+    std::fprintf(stderr, "smoothd: %s\n", std::string(budget.status().message()).c_str());
+    return 2;
+  }
+  options.limits.memory_budget = budget->bytes;
+  options.limits.memory_budget_source = budget->source;
+  options.limits.memory_wait = absl::GetFlag(FLAGS_memory_wait);
+  options.metrics_listen = absl::GetFlag(FLAGS_metrics_listen);
+  options.max_connection_age = absl::GetFlag(FLAGS_max_connection_age);
+  options.max_connection_age_grace = absl::GetFlag(FLAGS_max_connection_age_grace);
+  options.channelz = absl::GetFlag(FLAGS_channelz);
+  if (options.limits.memory_wait < absl::ZeroDuration() ||
+      options.max_connection_age <= absl::ZeroDuration() ||
+      options.max_connection_age_grace < absl::ZeroDuration()) {
+    std::fprintf(stderr,
+                 "smoothd: --memory_wait and --max_connection_age_grace must be >= 0, "
+                 "--max_connection_age > 0\n");
+    return 2;
+  }
   const absl::Duration drain = absl::GetFlag(FLAGS_drain_timeout);
   for (auto [name, value] :
        {std::pair{"max_clip_samples", options.limits.max_clip_samples},
@@ -124,11 +167,14 @@ int main(int argc, char** argv) {
   }
   smoothd::server::LogEvent(
       "listening",
-      absl::StrFormat("\"address\":%s,\"port\":%d,\"tls\":%s,\"mutual_tls\":%s,\"tokens\":%s",
+      absl::StrFormat("\"address\":%s,\"port\":%d,\"tls\":%s,\"mutual_tls\":%s,\"tokens\":%s,"
+                      "\"memory_budget\":%d,\"memory_budget_source\":%s,\"metrics_port\":%d",
                       smoothd::server::JsonString((*server)->address()), (*server)->port(),
                       options.tls.enabled() ? "true" : "false",
                       options.tls.client_ca.empty() ? "false" : "true",
-                      options.tokens.empty() ? "false" : "true"));
+                      options.tokens.empty() ? "false" : "true", options.limits.memory_budget,
+                      smoothd::server::JsonString(options.limits.memory_budget_source),
+                      (*server)->metrics_port()));
   int signal = 0;
   sigwait(&stop_signals, &signal);
   // Logged once health says NOT_SERVING and new streams are refused, so that what a reader of

@@ -267,4 +267,24 @@ absl::StatusOr<v1::StreamSummary> StreamSession::Finish() const {
   return summary;
 }
 
+int64_t StreamSession::HeldBytes(int64_t channels) {
+  // A channel's filter state, unwrapper, gap list (StreamGaps lists at most max_listed) and
+  // metrics: a few hundred bytes; a running median or moving average also keeps its window.
+  constexpr int64_t kPerChannel = 4096;
+  return channels * kPerChannel;
+}
+
+std::vector<std::pair<std::string, int64_t>> StreamSession::channels_by_filter() const {
+  std::vector<std::pair<std::string, int64_t>> out;
+  for (const std::string& name : filter_names_) {
+    auto it = std::find_if(out.begin(), out.end(), [&](const auto& e) { return e.first == name; });
+    if (it == out.end()) {
+      out.emplace_back(name, 1);
+    } else {
+      ++it->second;
+    }
+  }
+  return out;
+}
+
 }  // namespace smoothd::server

@@ -7,6 +7,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -32,6 +33,12 @@ class StreamSession {
 
   // After the client's last request (requires the configuration).
   absl::StatusOr<v1::StreamSummary> Finish() const;
+
+  // The memory budget's estimate of a session's state once configured with `channels`: per
+  // channel its filter, unwrapping, gaps and metrics (the messages are the service's to count).
+  static int64_t HeldBytes(int64_t channels);
+  // Channels per filter (name, channels), for the metrics' samples by filter.
+  std::vector<std::pair<std::string, int64_t>> channels_by_filter() const;
 
   int64_t frames() const { return frames_; }
   int64_t channels() const { return static_cast<int64_t>(names_.size()); }

@@ -64,6 +64,11 @@ class BSpline final : public TypedFilter<v1::BSpline, BSplineSmootherParams> {
 
   absl::string_view gap_fill(const ResolvedFilter&) const override { return "spline"; }
   int derivatives(const ResolvedFilter& filter) const override { return Of(filter).derivatives; }
+  // Measured (bench/capacity.py, docs/operations.md): 2.0 bytes a sample in all fitted as the
+  // chunks arrive, 11.7 with the clip's input kept; the curve is evaluated chunk by chunk.
+  int64_t working_bytes_per_sample(const ResolvedFilter&, bool accumulating) const override {
+    return accumulating ? 4 : 8;
+  }
 
   // m from control_points_per_second, once the clip's length is known.
   absl::Status Prepare(ResolvedFilter& filter, const ClipShape& clip) const override {

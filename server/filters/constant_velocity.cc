@@ -38,6 +38,9 @@ class ConstantVelocity final
     return Of(filter).forward_only ? "prediction" : "smoother";
   }
   bool needs_frame_rate(const ResolvedFilter&) const override { return true; }
+  // Measured (bench/capacity.py, docs/operations.md): 48.7 bytes a sample with the input, the
+  // smoothing pass back from the clip's end keeping every frame's state.
+  int64_t working_bytes_per_sample(const ResolvedFilter&, bool) const override { return 48; }
 
   absl::StatusOr<OfflineResult> Run(const ResolvedFilter& filter,
                                     const ClipView& clip) const override {

@@ -162,6 +162,16 @@ class Filter {
       const ResolvedFilter& /*filter*/, const ClipShape& /*clip*/, int64_t /*channels*/) const {
     return nullptr;
   }
+  // The memory budget's estimate (server/memory_pool.h): the most the filter holds per sample
+  // of its group, beyond the input the session keeps: Run's output and work arrays, or, when
+  // `accumulating` (Accumulate gave a fit), the fit's state and its Finish. The default is an
+  // output of frames and half a working copy: the moving average, Butterworth, Savitzky-Golay
+  // and the running median measure 15.9-16.7 bytes a sample with the input (bench/capacity.py,
+  // docs/operations.md); a filter that holds more says so.
+  virtual int64_t working_bytes_per_sample(const ResolvedFilter& /*filter*/,
+                                           bool /*accumulating*/) const {
+    return 12;
+  }
   // The filter over a whole clip (the group's channels).
   virtual absl::StatusOr<OfflineResult> Run(const ResolvedFilter& filter,
                                             const ClipView& clip) const = 0;

@@ -16,6 +16,8 @@ class PSpline final : public TypedFilter<v1::PSpline, PSplineParams> {
 
   absl::string_view gap_fill(const ResolvedFilter&) const override { return "spline"; }
   int derivatives(const ResolvedFilter& filter) const override { return Of(filter).derivatives; }
+  // Measured (bench/capacity.py, docs/operations.md): 26.1 bytes a sample with the input.
+  int64_t working_bytes_per_sample(const ResolvedFilter&, bool) const override { return 24; }
 
   absl::StatusOr<OfflineResult> Run(const ResolvedFilter& filter,
                                     const ClipView& clip) const override {

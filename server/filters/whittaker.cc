@@ -15,6 +15,8 @@ class Whittaker final : public TypedFilter<v1::Whittaker, WhittakerParams> {
                     "the Whittaker smoother solves for whole clips", WhittakerParamTable()) {}
 
   absl::string_view gap_fill(const ResolvedFilter&) const override { return "penalty"; }
+  // Measured (bench/capacity.py, docs/operations.md): 33.9 bytes a sample with the input.
+  int64_t working_bytes_per_sample(const ResolvedFilter&, bool) const override { return 32; }
 
   absl::StatusOr<OfflineResult> Run(const ResolvedFilter& filter,
                                     const ClipView& clip) const override {

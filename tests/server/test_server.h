@@ -19,6 +19,8 @@
 #include "absl/time/time.h"
 #include "absl/types/span.h"
 #include "core/signal/clip.h"
+#include "google/rpc/error_details.pb.h"
+#include "google/rpc/status.pb.h"
 #include "grpcpp/grpcpp.h"
 #include "gtest/gtest.h"
 #include "server/limits.h"
@@ -32,6 +34,21 @@ inline constexpr std::chrono::seconds kCallDeadline{30};
 
 inline void SetDeadline(grpc::ClientContext& context) {
   context.set_deadline(std::chrono::system_clock::now() + kCallDeadline);
+}
+
+// The delay of the google.rpc.RetryInfo in a status's details, in ms; -1 when there is none.
+inline int64_t RetryDelayMs(const grpc::Status& status) {
+  google::rpc::Status details;
+  if (status.error_details().empty() || !details.ParseFromString(status.error_details())) {
+    return -1;
+  }
+  for (const auto& any : details.details()) {
+    google::rpc::RetryInfo retry;
+    if (any.UnpackTo(&retry)) {
+      return retry.retry_delay().seconds() * 1000 + retry.retry_delay().nanos() / 1'000'000;
+    }
+  }
+  return -1;
 }
 
 inline std::string StatusText(const grpc::Status& status) {

@@ -20,6 +20,7 @@ add_library(smoothd_client_lib
   filter_flags.cc
   info_commands.cc
   results_table.cc
+  retry.cc
   smooth_command.cc
   stream_command.cc
   study_beyond.cc
@@ -31,7 +32,8 @@ add_library(smoothd_client_lib
 )
 target_include_directories(smoothd_client_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(smoothd_client_lib PUBLIC smoothd_formats smoothd_proto smoothd_wire smoothd_version
-  gRPC::grpc++ absl::status absl::statusor absl::strings absl::str_format absl::time absl::span)
+  smoothd_rpc_status gRPC::grpc++ absl::status absl::statusor absl::strings absl::str_format
+  absl::time absl::span)
 
 add_executable(smoothctl smoothctl_main.cc)
 target_link_libraries(smoothctl PRIVATE smoothd_client_lib)

@@ -2,7 +2,6 @@
 // replica behind --server, with retries, a summary, and no file lost.
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -21,6 +20,7 @@
 #include "client/formats/mocap_clip.h"
 #include "client/json_quote.h"
 #include "client/progress.h"
+#include "client/retry.h"
 #include "client/table.h"
 
 namespace smoothd::client {
@@ -72,10 +72,11 @@ int Batch(const Command& cmd) {
   const Args& args = cmd.args;
   const fs::path in_dir = cmd.positional(0), out_dir = cmd.positional(1);
   absl::StatusOr<long long> concurrency = args.GetInt("concurrency");
-  absl::StatusOr<long long> retries = args.GetInt("retries");
-  if (!concurrency.ok() || *concurrency < 1 || !retries.ok() || *retries < 0) {
-    return cmd.Fail(kExitUsage, "--concurrency must be >= 1 and --retries >= 0");
+  if (!concurrency.ok() || *concurrency < 1) {
+    return cmd.Fail(kExitUsage, "--concurrency must be >= 1");
   }
+  const absl::StatusOr<RetryPolicy> retry = RetryPolicyFromFlags(args, /*unavailable=*/true);
+  if (!retry.ok()) return cmd.Fail(kExitUsage, retry.status().message());
   std::error_code ec;
   if (!fs::is_directory(in_dir, ec)) {
     return cmd.Fail(kExitBadInput, absl::StrCat(in_dir.string(), ": not a directory"));
@@ -108,14 +109,18 @@ int Batch(const Command& cmd) {
       } else {
         r.frames = clip->frames;
         r.channels = static_cast<int64_t>(clip->channels.size());
-        absl::StatusOr<ClipFileResult> result = absl::UnknownError("not attempted");
-        for (int attempt = 0; attempt <= *retries; ++attempt) {
-          if (attempt > 0)
-            std::this_thread::sleep_for(std::chrono::milliseconds(200 << (attempt - 1)));
-          ++r.attempts;
-          result = SmoothClipFile(cmd.connection, *clip, cmd.filter, cmd.timeout);
-          if (result.ok() || result.status().code() != absl::StatusCode::kUnavailable) break;
-        }
+        // A worker waiting to retry holds its slot; the others go on with the next clips.
+        RetryPolicy policy = *retry;
+        r.attempts = 1;
+        policy.on_retry = [&](const RetryNotice& notice) {
+          r.attempts = notice.attempt;
+          std::lock_guard<std::mutex> lock(progress_mu);
+          progress.Clear();
+          std::fprintf(stderr, "smoothctl batch: %s: %s\n", r.path.c_str(),
+                       RetryLine(notice).c_str());
+        };
+        absl::StatusOr<ClipFileResult> result =
+            SmoothClipFile(cmd.connection, *clip, cmd.filter, cmd.timeout, {}, policy);
         if (!result.ok()) {
           r.status = "server error";
           r.error = std::string(result.status().message());
@@ -189,15 +194,18 @@ Subcommand BatchSubcommand() {
       "OUT_DIR (same relative paths and formats), --concurrency at a time, spread over\n"
       "every backend --server resolves to (round_robin): dns:///smoothd:50051, or a list\n"
       "127.0.0.1:50051,127.0.0.1:50052. A clip whose call fails with UNAVAILABLE (a\n"
-      "replica going away) is retried, elsewhere. Writes a summary (per file: status,\n"
-      "backend, attempts, metrics) to OUT_DIR/batch-summary.json; every failure is\n"
-      "listed and the exit code is non-zero (3, or 4 when only input files were bad).\n";
+      "replica going away) is retried, elsewhere; one the server refuses for load\n"
+      "(RESOURCE_EXHAUSTED with a retry hint) is sent again after the hinted delay,\n"
+      "while the other workers go on; each retry is one line on stderr. Writes a\n"
+      "summary (per file: status, backend, attempts, metrics) to\n"
+      "OUT_DIR/batch-summary.json; every failure is listed and the exit code is\n"
+      "non-zero (3, or 4 when only input files were bad).\n";
   s.min_positionals = s.max_positionals = 2;
   s.filters = FilterCall::kClip;
   s.flags = {
       {"frame-rate", "HZ", "CSV inputs without a time column: their frame rate.", "120"},
       {"concurrency", "N", "Clips in flight at once.", "8"},
-      {"retries", "N", "Attempts per clip after gRPC's own retries, on UNAVAILABLE.", "3"},
+      RetriesFlag(/*unavailable=*/true),
       {"summary", "FILE", "Where to write the JSON summary.", "OUT_DIR/batch-summary.json", false},
       {"json", "", "Print the JSON summary instead of the table.", ""},
   };

@@ -135,7 +135,8 @@ std::vector<double> Spread(const std::vector<double>& values, const std::vector<
 
 absl::StatusOr<ClipFileResult> SmoothClipFile(const Connection& connection, const MocapClip& clip,
                                               const FilterChoice& filter, absl::Duration timeout,
-                                              const std::function<void(int64_t)>& progress) {
+                                              const std::function<void(int64_t)>& progress,
+                                              const RetryPolicy& retry) {
   const size_t width = clip.channels.size();
   std::vector<bool> seen(width, false);
   for (size_t i = 0; i < clip.samples.size(); ++i) {
@@ -151,8 +152,8 @@ absl::StatusOr<ClipFileResult> SmoothClipFile(const Connection& connection, cons
     }
   }
   if (kept.size() == width) {
-    absl::StatusOr<ClipResult> result =
-        SmoothClip(connection, MakeClipHeader(clip, filter), clip.samples, timeout, {}, progress);
+    absl::StatusOr<ClipResult> result = SmoothClip(connection, MakeClipHeader(clip, filter),
+                                                   clip.samples, timeout, {}, progress, retry);
     if (!result.ok()) return result.status();
     out.result = *std::move(result);
     return out;
@@ -168,8 +169,8 @@ absl::StatusOr<ClipFileResult> SmoothClipFile(const Connection& connection, cons
   for (int64_t f = 0; f < clip.frames; ++f) {
     for (size_t c : kept) sent.samples.push_back(clip.samples[f * width + c]);
   }
-  absl::StatusOr<ClipResult> result =
-      SmoothClip(connection, MakeClipHeader(sent, filter), sent.samples, timeout, {}, progress);
+  absl::StatusOr<ClipResult> result = SmoothClip(connection, MakeClipHeader(sent, filter),
+                                                 sent.samples, timeout, {}, progress, retry);
   if (!result.ok()) return result.status();
   out.result = *std::move(result);
   out.result.samples = Spread(out.result.samples, kept, width);

@@ -13,6 +13,7 @@
 #include "client/connection.h"
 #include "client/filter_flags.h"
 #include "client/formats/mocap_clip.h"
+#include "client/retry.h"
 #include "smoothd/v1/smoothd.pb.h"
 
 namespace smoothd::client {
@@ -41,17 +42,18 @@ v1::ClipHeader MakeClipHeader(const MocapClip& clip, const FilterChoice& filter)
 // The configuration of a StreamFilter call for `clip`'s channels.
 v1::StreamConfig MakeStreamConfig(const MocapClip& clip, const FilterChoice& filter);
 
-// SmoothClip over `clip`. A channel with no sample at all (a marker never seen in the take)
-// cannot be smoothed and the server refuses it, so the call is made without such channels, which
-// come back missing (samples and derivatives NaN), and `unsmoothed` names them. INVALID_ARGUMENT
-// when no channel has a sample.
+// SmoothClip over `clip`, retried as `retry` says (client/retry.h). A channel with no sample at
+// all (a marker never seen in the take) cannot be smoothed and the server refuses it, so the
+// call is made without such channels, which come back missing (samples and derivatives NaN),
+// and `unsmoothed` names them. INVALID_ARGUMENT when no channel has a sample.
 struct ClipFileResult {
   ClipResult result;  // Every channel of `clip`; the summary has the smoothed ones.
   std::vector<std::string> unsmoothed;
 };
 absl::StatusOr<ClipFileResult> SmoothClipFile(const Connection& connection, const MocapClip& clip,
                                               const FilterChoice& filter, absl::Duration timeout,
-                                              const std::function<void(int64_t)>& progress = {});
+                                              const std::function<void(int64_t)>& progress = {},
+                                              const RetryPolicy& retry = {});
 
 // Writes per-second derivatives (frames x channels, frame-major) as CSV with clip's channels.
 absl::Status WriteDerivativeCsv(const MocapClip& clip, const std::vector<double>& values,

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "absl/strings/ascii.h"
@@ -68,6 +69,12 @@ std::unique_ptr<grpc::ClientContext> MakeContext(absl::Duration timeout) {
   return context;
 }
 
+std::unique_ptr<grpc::ClientContext> MakeContext(absl::Time deadline) {
+  auto context = std::make_unique<grpc::ClientContext>();
+  if (deadline != absl::InfiniteFuture()) context->set_deadline(absl::ToChronoTime(deadline));
+  return context;
+}
+
 absl::Status FromGrpc(const grpc::Status& status, const std::string& what) {
   if (status.ok()) return absl::OkStatus();
   return absl::Status(static_cast<absl::StatusCode>(status.error_code()),
@@ -84,18 +91,27 @@ absl::StatusOr<std::string> ReadFile(const std::string& path, absl::string_view 
   return text.str();
 }
 
-absl::StatusOr<ClipResult> SmoothClipWith(v1::Smoothd::Stub& stub,
-                                          std::unique_ptr<grpc::ClientContext> context,
-                                          const v1::ClipHeader& header,
-                                          absl::Span<const double> samples, const WireOptions& wire,
-                                          const std::function<void(int64_t)>& progress);
+absl::StatusOr<ClipResult> SmoothClipRetried(
+    v1::Smoothd::Stub& stub,
+    const std::function<std::unique_ptr<grpc::ClientContext>(absl::Time)>& make_context,
+    const v1::ClipHeader& header, absl::Span<const double> samples, absl::Duration timeout,
+    const WireOptions& wire, const std::function<void(int64_t)>& progress,
+    const RetryPolicy& retry);
+
+std::unique_ptr<grpc::ClientContext> WithToken(std::unique_ptr<grpc::ClientContext> context,
+                                               const std::string& token) {
+  if (!token.empty()) context->AddMetadata("authorization", absl::StrCat("Bearer ", token));
+  return context;
+}
 
 }  // namespace
 
 std::unique_ptr<grpc::ClientContext> Connection::Context(absl::Duration timeout) const {
-  std::unique_ptr<grpc::ClientContext> context = MakeContext(timeout);
-  if (!token.empty()) context->AddMetadata("authorization", absl::StrCat("Bearer ", token));
-  return context;
+  return WithToken(MakeContext(timeout), token);
+}
+
+std::unique_ptr<grpc::ClientContext> Connection::Context(absl::Time deadline) const {
+  return WithToken(MakeContext(deadline), token);
 }
 
 absl::StatusOr<Connection> ConnectFromFlags(const Args& args) {
@@ -147,16 +163,22 @@ absl::StatusOr<Connection> ConnectFromFlags(const Args& args) {
 absl::StatusOr<ClipResult> SmoothClip(const Connection& connection, const v1::ClipHeader& header,
                                       absl::Span<const double> samples, absl::Duration timeout,
                                       const WireOptions& wire,
-                                      const std::function<void(int64_t)>& progress) {
+                                      const std::function<void(int64_t)>& progress,
+                                      const RetryPolicy& retry) {
   auto stub = v1::Smoothd::NewStub(connection.channel);
-  return SmoothClipWith(*stub, connection.Context(timeout), header, samples, wire, progress);
+  return SmoothClipRetried(
+      *stub, [&](absl::Time deadline) { return connection.Context(deadline); }, header, samples,
+      timeout, wire, progress, retry);
 }
 
 absl::StatusOr<ClipResult> SmoothClip(v1::Smoothd::Stub& stub, const v1::ClipHeader& header,
                                       absl::Span<const double> samples, absl::Duration timeout,
                                       const WireOptions& wire,
-                                      const std::function<void(int64_t)>& progress) {
-  return SmoothClipWith(stub, MakeContext(timeout), header, samples, wire, progress);
+                                      const std::function<void(int64_t)>& progress,
+                                      const RetryPolicy& retry) {
+  return SmoothClipRetried(
+      stub, [](absl::Time deadline) { return MakeContext(deadline); }, header, samples, timeout,
+      wire, progress, retry);
 }
 
 namespace {
@@ -172,11 +194,18 @@ absl::Status Append(const google::protobuf::RepeatedField<double>& doubles, cons
   return absl::OkStatus();
 }
 
-absl::StatusOr<ClipResult> SmoothClipWith(v1::Smoothd::Stub& stub,
-                                          std::unique_ptr<grpc::ClientContext> context,
-                                          const v1::ClipHeader& header,
-                                          absl::Span<const double> samples, const WireOptions& wire,
-                                          const std::function<void(int64_t)>& progress) {
+// One attempt: its result, and for the retries the call's own status and whether any response
+// came.
+struct Attempt {
+  absl::StatusOr<ClipResult> result;
+  grpc::Status status;
+  bool answered = false;
+};
+
+Attempt SmoothClipOnce(v1::Smoothd::Stub& stub, std::unique_ptr<grpc::ClientContext> context,
+                       const v1::ClipHeader& header, absl::Span<const double> samples,
+                       const WireOptions& wire, const std::function<void(int64_t)>& progress) {
+  Attempt attempt;
   const size_t width = static_cast<size_t>(std::max(1, header.channels_size()));
   const size_t frames = samples.size() / width;
   auto stream = stub.SmoothClip(context.get());
@@ -204,6 +233,7 @@ absl::StatusOr<ClipResult> SmoothClipWith(v1::Smoothd::Stub& stub,
   v1::SmoothClipResponse response;
   absl::Status decoded;
   while (stream->Read(&response)) {
+    attempt.answered = true;
     if (response.has_summary()) {
       result.summary = response.summary();
       continue;
@@ -223,15 +253,36 @@ absl::StatusOr<ClipResult> SmoothClipWith(v1::Smoothd::Stub& stub,
     }
     if (progress) progress(static_cast<int64_t>(frames + result.samples.size() / width));
   }
-  if (absl::Status s = FromGrpc(stream->Finish(), "SmoothClip"); !s.ok()) return s;
-  if (!decoded.ok()) return decoded;
-  result.peer = context->peer();
-  if (result.samples.size() != samples.size()) {
-    return absl::DataLossError(
+  attempt.status = stream->Finish();
+  if (absl::Status s = FromGrpc(attempt.status, "SmoothClip"); !s.ok()) {
+    attempt.result = s;
+  } else if (!decoded.ok()) {
+    attempt.result = decoded;
+  } else if (result.samples.size() != samples.size()) {
+    attempt.result = absl::DataLossError(
         absl::StrFormat("SmoothClip: the server returned %d samples for the %d sent",
                         result.samples.size(), samples.size()));
+  } else {
+    result.peer = context->peer();
+    attempt.result = std::move(result);
   }
-  return result;
+  return attempt;
+}
+
+absl::StatusOr<ClipResult> SmoothClipRetried(
+    v1::Smoothd::Stub& stub,
+    const std::function<std::unique_ptr<grpc::ClientContext>(absl::Time)>& make_context,
+    const v1::ClipHeader& header, absl::Span<const double> samples, absl::Duration timeout,
+    const WireOptions& wire, const std::function<void(int64_t)>& progress,
+    const RetryPolicy& retry) {
+  Retrier retrier(retry, timeout);
+  while (true) {
+    Attempt attempt =
+        SmoothClipOnce(stub, make_context(retrier.deadline()), header, samples, wire, progress);
+    if (attempt.result.ok() || !retrier.Retry(attempt.status, attempt.answered)) {
+      return std::move(attempt.result);
+    }
+  }
 }
 
 }  // namespace

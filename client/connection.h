@@ -12,6 +12,7 @@
 #include "absl/time/time.h"
 #include "absl/types/span.h"
 #include "client/args.h"
+#include "client/retry.h"
 #include "grpcpp/grpcpp.h"
 #include "smoothd/v1/smoothd.grpc.pb.h"
 
@@ -33,6 +34,8 @@ std::string Target(const std::string& address);
 
 // A context whose deadline is `timeout` from now (none when timeout is zero or infinite).
 std::unique_ptr<grpc::ClientContext> MakeContext(absl::Duration timeout);
+// A context whose deadline is `deadline` (none when it is absl::InfiniteFuture()).
+std::unique_ptr<grpc::ClientContext> MakeContext(absl::Time deadline);
 
 // A channel with its security: TLS (server verified against a CA, optionally a client
 // certificate for mutual TLS) and a bearer token sent with every call.
@@ -41,8 +44,9 @@ struct Connection {
   std::shared_ptr<grpc::Channel> channel;
   std::string token;  // Sent as "authorization: Bearer <token>"; never printed.
 
-  // MakeContext(timeout) carrying the token.
+  // MakeContext(timeout) or MakeContext(deadline) carrying the token.
   std::unique_ptr<grpc::ClientContext> Context(absl::Duration timeout) const;
+  std::unique_ptr<grpc::ClientContext> Context(absl::Time deadline) const;
 };
 
 // From the flags of ConnectionFlags(): --server, --tls-ca, --tls-cert, --tls-key,
@@ -72,16 +76,21 @@ struct WireOptions {
 
 // Sends the header and the frames (frame-major, whole frames) in chunks of about
 // `wire.chunk_bytes`, and assembles the response. The header's channels define the frame
-// width. `progress`, when given, is told the frames sent and then received, out of 2 x frames.
+// width. `progress`, when given, is told the frames sent and then received, out of 2 x frames
+// (again from 0 on a retry). A failed attempt is made again, from the header, as `retry` says
+// (client/retry.h; by default never), all attempts within `timeout`: the server refuses a call
+// before it answers anything, and an attempt's partial answer is dropped.
 absl::StatusOr<ClipResult> SmoothClip(const Connection& connection, const v1::ClipHeader& header,
                                       absl::Span<const double> samples, absl::Duration timeout,
                                       const WireOptions& wire = {},
-                                      const std::function<void(int64_t)>& progress = nullptr);
+                                      const std::function<void(int64_t)>& progress = nullptr,
+                                      const RetryPolicy& retry = {});
 // The same over a bare stub, without a token.
 absl::StatusOr<ClipResult> SmoothClip(v1::Smoothd::Stub& stub, const v1::ClipHeader& header,
                                       absl::Span<const double> samples, absl::Duration timeout,
                                       const WireOptions& wire = {},
-                                      const std::function<void(int64_t)>& progress = nullptr);
+                                      const std::function<void(int64_t)>& progress = nullptr,
+                                      const RetryPolicy& retry = {});
 
 }  // namespace smoothd::client
 

@@ -26,9 +26,14 @@ class Progress {
                  std::string(30 - filled, ' ').c_str(), percent);
     std::fflush(stderr);
   }
-  void Done() {
+  // Erases the bar, so that a line can be printed; the next Update draws it again.
+  void Clear() {
     if (enabled_ && last_ >= 0)
       std::fprintf(stderr, "\r%*s\r", static_cast<int>(label_.size()) + 40, "");
+    last_ = -1;
+  }
+  void Done() {
+    Clear();
     enabled_ = false;
   }
 

@@ -15,6 +15,7 @@
 #include "client/formats/mocap_clip.h"
 #include "client/progress.h"
 #include "client/results_table.h"
+#include "client/retry.h"
 
 namespace smoothd::client {
 namespace {
@@ -25,6 +26,8 @@ int Smooth(const Command& cmd) {
   const bool to_stdout = out == kStdioPath;
   absl::StatusOr<std::optional<ClipFormat>> format = OutputFormatFromFlags(out, args);
   if (!format.ok()) return cmd.Fail(kExitUsage, format.status().message());
+  absl::StatusOr<RetryPolicy> retry = RetryPolicyFromFlags(args, /*unavailable=*/false);
+  if (!retry.ok()) return cmd.Fail(kExitUsage, retry.status().message());
   if (to_stdout && args.Has("derivatives") && args.Get("derivatives") != "0") {
     return cmd.Fail(kExitUsage,
                     "--derivatives writes OUT.velocity.csv beside OUT: give OUT a "
@@ -43,8 +46,14 @@ int Smooth(const Command& cmd) {
                                                 "is nothing to smooth"));
   }
   Progress progress("smoothing", 2 * clip->frames);
+  retry->on_retry = [&](const RetryNotice& notice) {
+    progress.Clear();
+    std::fprintf(stderr, "smoothctl smooth: %s: %s\n", InputName(in).c_str(),
+                 RetryLine(notice).c_str());
+  };
   absl::StatusOr<ClipFileResult> file = SmoothClipFile(
-      cmd.connection, *clip, cmd.filter, cmd.timeout, [&](int64_t done) { progress.Update(done); });
+      cmd.connection, *clip, cmd.filter, cmd.timeout, [&](int64_t done) { progress.Update(done); },
+      *retry);
   progress.Done();
   if (!file.ok()) return cmd.ServerError(file.status());
   if (!file->unsmoothed.empty()) {
@@ -103,7 +112,10 @@ Subcommand SmoothSubcommand() {
       "deviation, review flag) and what the server chose or did per channel\n"
       "(control points, lambda and effective dof, the automatic choice, robust\n"
       "outliers, gaps and how they were filled). --derivatives 1|2 with a B-spline or\n"
-      "P-spline also writes OUT.velocity.csv (and OUT.acceleration.csv), per second.\n\n"
+      "P-spline also writes OUT.velocity.csv (and OUT.acceleration.csv), per second.\n"
+      "A call the server refuses for load (RESOURCE_EXHAUSTED with a retry hint) is\n"
+      "sent again after the hinted delay, --retries times at most and within --timeout,\n"
+      "each retry said in one line on stderr.\n\n"
       "Examples: smoothctl smooth walk.c3d smooth.c3d --filter butterworth --cutoff 6\n"
       "          smoothctl smooth walk.c3d walk.trc --control-points-per-second 10\n"
       "          smoothctl smooth - - --format csv --filter ma --window 5 < in.csv > out.csv\n"
@@ -116,6 +128,7 @@ Subcommand SmoothSubcommand() {
   for (FlagSpec& f : ClipOutputFlags(/*gaps=*/true)) s.flags.push_back(std::move(f));
   s.flags.push_back({"json", "", "Print the summary as JSON instead of the table.", ""});
   s.flags.push_back({"strict", "", "Exit 1 when a channel needs review.", ""});
+  s.flags.push_back(RetriesFlag(/*unavailable=*/false));
   s.run = Smooth;
   return s;
 }

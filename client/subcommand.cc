@@ -12,7 +12,7 @@ namespace smoothd::client {
 std::vector<FlagSpec> ConnectionFlags() {
   return {{"server", "HOST:PORT", "The smoothd server.",
            absl::StrCat("$SMOOTHD_SERVER, else ", kDefaultServer), false},
-          {"timeout", "DURATION", "Deadline of each call (e.g. 30s, 5m).", "60s"},
+          {"timeout", "DURATION", "Deadline of a call, retries included (30s, 5m).", "60s"},
           {"tls-ca", "FILE", "Use TLS; verify the server against this PEM CA bundle.", "plaintext",
            false},
           {"tls-cert", "FILE", "Mutual TLS: the client's PEM certificate (with --tls-key).", ""},

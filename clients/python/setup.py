@@ -4,7 +4,10 @@
 (proto/smoothd/v1/smoothd.proto, found at ../../proto from this file or at $SMOOTHD_PROTO_DIR)
 into the build tree as smoothd/v1/smoothd_pb2.py and smoothd_pb2_grpc.py, and generates
 grpc.health.v1's messages (from grpc-proto's health.proto, or $SMOOTHD_HEALTH_PROTO) as
-smoothd/_health_pb2.py.
+smoothd/_health_pb2.py, and google.rpc.Status and RetryInfo (the details of a refusal for load)
+as a descriptor set, smoothd/_rpc_status.desc, from Debian's google/rpc/status.proto and
+error_details.proto (golang-github-gogo-googleapis-dev, or $SMOOTHD_GOOGLEAPIS_PROTO_DIR):
+smoothd/_retry.py makes their classes in a descriptor pool of its own.
 """
 
 import os
@@ -23,6 +26,10 @@ HEALTH_PROTO_CANDIDATES = [
     "/usr/share/grpc-proto/grpc/health/v1/health.proto",
     "/usr/include/grpc/health/v1/health.proto",
 ]
+# Debian has no googleapis-common-protos; golang-github-gogo-googleapis-dev ships google/rpc's
+# protos (plain proto3, importing only google/protobuf), as the server's build uses them.
+GOOGLEAPIS_PROTO_DIR_CANDIDATES = ["/usr/share/gocode/src/github.com/gogo/googleapis"]
+RPC_PROTOS = ["google/rpc/status.proto", "google/rpc/error_details.proto"]
 
 
 def _proto_dir():
@@ -40,6 +47,15 @@ def _health_proto():
             return path
     raise SystemExit("smoothd client build: grpc/health/v1/health.proto not found (Debian: "
                      "apt-get install grpc-proto), or set SMOOTHD_HEALTH_PROTO")
+
+
+def _googleapis_proto_dir():
+    for path in [os.environ.get("SMOOTHD_GOOGLEAPIS_PROTO_DIR")] + GOOGLEAPIS_PROTO_DIR_CANDIDATES:
+        if path and all(os.path.isfile(os.path.join(path, p)) for p in RPC_PROTOS):
+            return path
+    raise SystemExit("smoothd client build: google/rpc/status.proto and error_details.proto not "
+                     "found (Debian: apt-get install golang-github-gogo-googleapis-dev), or set "
+                     "SMOOTHD_GOOGLEAPIS_PROTO_DIR to the folder holding google/rpc/")
 
 
 def _run(command):
@@ -67,6 +83,12 @@ class BuildPyWithStubs(build_py):
             _run([PROTOC, "-I", root, "--python_out=" + out, health])
             shutil.copyfile(os.path.join(out, "grpc", "health", "v1", "health_pb2.py"),
                             os.path.join(self.build_lib, "smoothd", "_health_pb2.py"))
+        # A descriptor set, not _pb2 modules: those would register google/rpc/status.proto in
+        # protobuf's default pool, where googleapis-common-protos' (grpcio-status') differs.
+        googleapis = _googleapis_proto_dir()
+        _run([PROTOC, "-I", googleapis, "--include_imports",
+              "--descriptor_set_out=" + os.path.join(self.build_lib, "smoothd", "_rpc_status.desc")]
+             + [os.path.join(googleapis, p) for p in RPC_PROTOS])
 
 
 setup(cmdclass={"build_py": BuildPyWithStubs})

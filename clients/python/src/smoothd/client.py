@@ -8,7 +8,7 @@ from typing import Optional, Sequence, Tuple, Union
 
 import grpc
 
-from smoothd import _convert, _request, clip, stream
+from smoothd import _convert, _request, _retry, clip, stream
 from smoothd.capabilities import Capabilities
 from smoothd.errors import Error
 from smoothd.filters import FilterLike, filter_spec
@@ -75,10 +75,13 @@ class Client:
             With tls_cert/tls_key alone, the system's roots are trusted.
         tls_cert, tls_key: a client certificate for mutual TLS (path or PEM bytes; both).
         token: a bearer token, sent with every call as "authorization: Bearer <token>".
-        timeout: seconds a call may take (GetCapabilities, health, a whole SmoothClip); None:
-            no deadline. Streams take their own (`stream(..., timeout=)`).
-        retries: attempts after the first for a clip failing with UNAVAILABLE, and resumes in
-            a row for a stream (default 3, as smoothctl batch).
+        timeout: seconds a call may take (GetCapabilities, health, a whole SmoothClip, its
+            retries included); None: no deadline. Streams take their own
+            (`stream(..., timeout=)`).
+        retries: attempts after the first (default 5, as smoothctl's --retries): for a clip
+            failing with UNAVAILABLE, or refused for load (RESOURCE_EXHAUSTED with a retry
+            hint: retried after the hinted delay times 1 to 1.5); for a stream, resumes in a
+            row and refusals of its calls. 0: never.
 
     A context manager; close() releases the channel.
     """
@@ -86,7 +89,7 @@ class Client:
     def __init__(self, target: str = DEFAULT_TARGET, *, tls_ca: Optional[Pem] = None,
                  tls_cert: Optional[Pem] = None, tls_key: Optional[Pem] = None,
                  token: Optional[str] = None, timeout: Optional[float] = None,
-                 retries: int = 3):
+                 retries: int = _retry.DEFAULT_RETRIES):
         self.target = target
         self.timeout = timeout
         self.retries = retries
@@ -215,7 +218,8 @@ class Client:
 
         Raises:
             smoothd.Error: the server refused or failed the call (after `retries` attempts on
-                UNAVAILABLE, each a whole new call), e.g. INVALID_ARGUMENT naming the field.
+                UNAVAILABLE or on a refusal for load, each a whole new call, all within
+                `timeout`), e.g. INVALID_ARGUMENT naming the field.
             ValueError, TypeError: arguments the client cannot send.
         """
         caps = self._fetch_capabilities()

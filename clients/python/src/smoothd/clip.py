@@ -1,6 +1,8 @@
 """SmoothClip from numpy: the clip sent as request bytes in chunks of about 1 MiB, the answer
-read with numpy.frombuffer into preallocated arrays, the whole call retried on UNAVAILABLE."""
+read with numpy.frombuffer into preallocated arrays, the whole call retried on UNAVAILABLE and
+after a refusal for load (RESOURCE_EXHAUSTED with a retry hint)."""
 
+import logging
 import time
 from dataclasses import dataclass
 from typing import Callable, Dict, Iterator, List, Optional, Sequence, Tuple
@@ -8,7 +10,7 @@ from typing import Callable, Dict, Iterator, List, Optional, Sequence, Tuple
 import grpc
 import numpy as np
 
-from smoothd import _request, _wire
+from smoothd import _request, _retry, _wire
 from smoothd.errors import Error
 from smoothd.filters import FilterLike, filter_name, filter_spec, with_derivatives
 from smoothd.results import CallStats, ChannelResults, ClipResult
@@ -179,6 +181,7 @@ def frames_per_chunk(width: int, wire: Wire, max_message_bytes: int) -> int:
 
 
 METHOD = "/%s/SmoothClip" % pb.DESCRIPTOR.services_by_name["Smoothd"].full_name
+_log = logging.getLogger("smoothd")
 
 
 def smooth(channel: grpc.Channel, wait_for_backend: Callable[[float], None], metadata,
@@ -220,18 +223,38 @@ def smooth(channel: grpc.Channel, wait_for_backend: Callable[[float], None], met
     call = channel.stream_stream(METHOD, request_serializer=None,
                                  response_deserializer=deserialize)
 
+    deadline = _retry.Deadline(timeout)  # Of every attempt: `timeout` is the whole call's.
     attempt = 0
     while True:
         attempt += 1
         stats.attempts = attempt
+        answered = _Answered()
         try:
-            result = _attempt(call, metadata, timeout, header_bytes, values, used, per_chunk,
-                              shape2, stats)
+            result = _attempt(call, metadata, deadline.remaining(), header_bytes, values, used,
+                              per_chunk, shape2, stats, answered)
             break
         except grpc.RpcError as error:
-            if error.code() != grpc.StatusCode.UNAVAILABLE or attempt > retries:
+            if attempt > retries:
                 raise Error.from_rpc(error) from None
-            wait_for_backend(0.2 * 2 ** (attempt - 1))  # As smoothctl batch: 200 ms, ...
+            if error.code() == grpc.StatusCode.UNAVAILABLE:
+                # As smoothctl batch: up to 200 ms, 400 ms, ... for a backend to be ready
+                # (the attempt's partial answer, if any, is dropped).
+                wait = _retry.UNAVAILABLE_BACKOFF_S * 2 ** (attempt - 1)
+                if not deadline.allows(wait):
+                    raise Error.from_rpc(error) from None
+                wait_for_backend(wait)
+                continue
+            # A refusal comes before any answer: after one, the call failed midway.
+            delay = None if answered.any else _retry.retry_delay(error)
+            if delay is None:
+                raise Error.from_rpc(error) from None
+            wait = _retry.jittered(delay)
+            if not deadline.allows(wait):
+                raise Error.from_rpc(error) from None
+            _log.info("SmoothClip: server busy (%s: %s); retrying in %.1f s (attempt %d of %d)",
+                      error.code().name, error.details(), wait, attempt + 1, retries + 1)
+            stats.retry_wait_seconds += wait
+            _retry._sleep(wait)
     out, velocity, acceleration, summary = result
     if emulate_f32:
         for a in (out, velocity, acceleration):
@@ -262,30 +285,38 @@ def wait_for_backend(channel: grpc.Channel, seconds: float) -> None:
         ready.cancel()  # Unsubscribes, so that gRPC stops polling the channel for it.
 
 
-def _attempt(call, metadata, timeout, header_bytes, values, wire, per_chunk, shape, stats):
+class _Answered:
+    """Whether an attempt has had a response yet."""
+
+    def __init__(self):
+        self.any = False
+
+
+def _attempt(call, metadata, timeout, header_bytes, values, wire, per_chunk, shape, stats,
+             answered):
     """One SmoothClip call: (samples, velocity or None, acceleration or None, summary)."""
     requests = _Requests(header_bytes, values, wire, per_chunk, stats)
     call_start = time.perf_counter()
     responses = call(iter(requests), timeout=timeout, metadata=metadata)
     try:
-        return _read(responses, requests, call_start, shape, stats)
+        return _read(responses, requests, call_start, shape, stats, answered)
     except Error:
         responses.cancel()  # A reply the client cannot use: end the call, not just the read.
         raise
 
 
-def _read(responses, requests, call_start, shape, stats):
+def _read(responses, requests, call_start, shape, stats, answered):
     frames, width = shape
     outputs: Dict[str, np.ndarray] = {"samples": np.empty((frames, width), dtype=np.float64)}
-    covered, summary, first_seen = 0, None, False
+    covered, summary = 0, None
     while True:
         try:
             response = next(responses)
         except StopIteration:
             break
         decode_start = time.perf_counter()
-        if not first_seen:
-            first_seen = True
+        if not answered.any:
+            answered.any = True
             last_request = requests.last_request_time or decode_start
             stats.upload_seconds = last_request - call_start
             stats.first_response_seconds = decode_start - last_request

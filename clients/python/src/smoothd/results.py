@@ -146,8 +146,10 @@ class CallStats:
     turning the array into request bytes; decode_seconds: response bytes into the output
     array; upload_seconds: from the call's start to the last request handed to gRPC;
     first_response_seconds: from then to the first response; wall_seconds: the whole call;
-    attempts: calls made (more than 1 after UNAVAILABLE). upload_seconds and
-    first_response_seconds are the last attempt's; the others add up every attempt.
+    attempts: calls made (more than 1 after UNAVAILABLE or a refusal for load);
+    retry_wait_seconds: slept before retrying refusals, as the server's hints asked.
+    upload_seconds and first_response_seconds are the last attempt's; the others add up every
+    attempt.
     """
 
     bytes_sent: int = 0
@@ -158,6 +160,7 @@ class CallStats:
     first_response_seconds: float = 0.0
     wall_seconds: float = 0.0
     attempts: int = 0
+    retry_wait_seconds: float = 0.0
 
 
 @dataclass

@@ -1,6 +1,8 @@
 """StreamFilter as a Python object: push frames, get the filtered frames back; resumed on
-another replica, bit for bit, when the one serving it goes away (StreamConfig.resume_every)."""
+another replica, bit for bit, when the one serving it goes away (StreamConfig.resume_every),
+and opened again after a refusal for load."""
 
+import logging
 import queue
 import time
 from typing import Callable, Iterable, List, Optional, Sequence
@@ -8,12 +10,14 @@ from typing import Callable, Iterable, List, Optional, Sequence
 import grpc
 import numpy as np
 
+from smoothd import _retry
 from smoothd.errors import Error
 from smoothd.results import ChannelResults, StreamSummary
 from smoothd.v1 import smoothd_pb2 as pb
 from smoothd.wires import Wire, round_to_float32
 
 _END = object()  # Ends a call's requests: the client half-closes.
+_log = logging.getLogger("smoothd")
 
 
 class _Call:
@@ -23,6 +27,7 @@ class _Call:
         self.outbox: "queue.Queue" = queue.Queue()
         self.outbox.put(pb.StreamFilterRequest(config=config))
         self.responses = stub_call(self._requests(), metadata=metadata, timeout=timeout)
+        self.answered = False  # A response came (a refusal comes before the first).
 
     def _requests(self):
         while True:
@@ -38,7 +43,9 @@ class _Call:
         self.outbox.put(_END)
 
     def receive(self) -> pb.StreamFilterResponse:
-        return next(self.responses)
+        response = next(self.responses)
+        self.answered = True
+        return response
 
     def cancel(self) -> None:
         self.outbox.put(_END)  # Frees gRPC's thread blocked on the queue.
@@ -56,6 +63,9 @@ class Stream:
     and dropped) and goes on: the outputs and the summary are those of an unbroken stream, bit
     for bit. Before the first token, the new call replays the stream from its first frame.
     With resume_every = 0 nothing is kept and UNAVAILABLE ends the stream (smoothd.Error).
+    A call refused for load before it answered anything (RESOURCE_EXHAUSTED with a retry hint:
+    the server's max_concurrent_streams or memory budget) is opened again the same way after
+    the hinted delay times 1 to 1.5, whatever resume_every. At most `retries` in a row.
     """
 
     def __init__(self, stub_call, config: pb.StreamConfig, width: int, wire: Wire,
@@ -69,8 +79,8 @@ class Stream:
         self._token = b""
         self._since_token: List[pb.StreamFilterRequest] = []  # Answered after the token.
         self._closed = False
-        self._failures = 0  # UNAVAILABLE in a row, without an answer in between.
-        self.resumes = 0  # How many times the stream was resumed on a new call.
+        self._failures = 0  # Calls failed in a row, without an answer in between.
+        self.resumes = 0  # How many times the stream went on on a new call.
         self._call = self._open()
 
     # ------------------------------------------------------------------------------------
@@ -214,19 +224,17 @@ class Stream:
             self._since_token.append(request)
 
     def _recover(self, error: grpc.RpcError) -> None:
-        """Re-raises error as Error unless it is UNAVAILABLE with attempts left (and the
-        stream keeps resume tokens); then opens a new call from the last token and replays
-        what was answered after it, trying again while that fails with UNAVAILABLE."""
+        """Re-raises error as Error unless the stream can go on (_wait_to_retry); then opens
+        a new call from the last token and replays what was answered after it, trying again
+        while that fails so."""
         while True:
-            if (error.code() != grpc.StatusCode.UNAVAILABLE or self._failures >= self._retries
-                    or not self._config.resume_every):
+            wait = self._wait_to_retry(error)
+            if wait is None:
                 self._closed = True
                 self._call.cancel()
                 raise Error.from_rpc(error) from None
             self._call.cancel()
-            # Up to 100 ms, doubling, for a backend to be ready (round_robin may not have
-            # seen the replica go yet; a lone server may be restarting).
-            self._wait_for_backend(0.1 * 2 ** self._failures)
+            wait()
             self._failures += 1
             self.resumes += 1
             self._call = self._open()
@@ -238,3 +246,23 @@ class Stream:
                 return
             except grpc.RpcError as again:
                 error = again
+
+    def _wait_to_retry(self, error: grpc.RpcError) -> Optional[Callable[[], None]]:
+        """How to wait before a new call, or None when the error ends the stream: retries
+        left, and either UNAVAILABLE on a stream that keeps resume tokens, or a refusal for
+        load (RESOURCE_EXHAUSTED with a retry hint) of a call that had no answer yet."""
+        if self._failures >= self._retries:
+            return None
+        if error.code() == grpc.StatusCode.UNAVAILABLE and self._config.resume_every:
+            # Up to 100 ms, doubling, for a backend to be ready (round_robin may not have
+            # seen the replica go yet; a lone server may be restarting).
+            seconds = 0.1 * 2 ** self._failures
+            return lambda: self._wait_for_backend(seconds)
+        delay = None if self._call.answered else _retry.retry_delay(error)
+        if delay is None:
+            return None
+        wait = _retry.jittered(delay)
+        _log.info("StreamFilter: server busy (%s: %s); retrying in %.1f s (attempt %d of %d)",
+                  error.code().name, error.details(), wait, self._failures + 2,
+                  self._retries + 1)
+        return lambda: _retry._sleep(wait)

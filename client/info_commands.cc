@@ -76,6 +76,13 @@ int Capabilities(const Command& cmd) {
       static_cast<long long>(l.max_clip_samples()), static_cast<long long>(l.max_channels()),
       static_cast<long long>(l.max_message_bytes()),
       static_cast<long long>(l.max_concurrent_streams()));
+  if (l.memory_budget_bytes() > 0) {
+    std::printf(
+        "memory: budget %.1f MiB (%s), %.1f MiB reserved by the calls in flight, a call "
+        "waits up to %g s for room\n",
+        l.memory_budget_bytes() / 1048576.0, l.memory_budget_source().c_str(),
+        l.memory_reserved_bytes() / 1048576.0, l.memory_wait_seconds());
+  }
   return kExitOk;
 }
 

@@ -8,6 +8,7 @@ the test even when ctest kills the test at its TIMEOUT.
 
 import ctypes
 import json
+import os
 import signal
 import socket
 import subprocess
@@ -31,14 +32,16 @@ def _die_with_parent():
 class Smoothd:
     """One smoothd child process; its stderr (the JSON event log) read by a thread."""
 
-    def __init__(self, binary, *flags):
+    def __init__(self, binary, *flags, env=None):
+        """env: variables added to the server's environment."""
         self.lines = []
         self._changed = threading.Condition()
         self._eof = False
         self.proc = subprocess.Popen(
             [binary, "--listen=127.0.0.1:0", "--drain_timeout=5s", *flags],
             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-            text=True, preexec_fn=_die_with_parent)
+            text=True, preexec_fn=_die_with_parent,
+            env=None if env is None else {**os.environ, **env})
         self._reader = threading.Thread(target=self._read, daemon=True)
         self._reader.start()
         listening = self.wait_for(lambda e: e.get("event") == "listening", START_TIMEOUT_S)
@@ -47,6 +50,7 @@ class Smoothd:
             raise RuntimeError("smoothd logged no 'listening' line within %g s; stderr:\n%s"
                                % (START_TIMEOUT_S, "\n".join(self.lines)))
         self.port = int(listening["port"])
+        self.metrics_port = int(listening.get("metrics_port", 0))
         self.address = "127.0.0.1:%d" % self.port
 
     def _read(self):

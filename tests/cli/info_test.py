@@ -176,7 +176,14 @@ class CapabilitiesTest(CliTestCase):
             self.assertExit(result, 0)
             caps = json.loads(result.stdout)
             self.assertEqual([f["name"] for f in caps["filters"]], self.FILTERS)
-            limits = {k: int(v) for k, v in caps["limits"].items()}
+            limits = dict(caps["limits"])
+            # The memory budget's fields (70% of the cgroup limit or physical memory by
+            # default) are operations_test's; here, that they are there.
+            self.assertTrue(limits.pop("memory_budget_source").startswith("70% of "))
+            self.assertGreater(int(limits.pop("memory_budget_bytes")), 0)
+            self.assertEqual(float(limits.pop("memory_wait_seconds")), 2)
+            limits.pop("memory_reserved_bytes", None)  # 0 between calls: left out of the JSON.
+            limits = {k: int(v) for k, v in limits.items()}
             self.assertEqual(limits, {"max_clip_samples": 500000, "max_channels": 61,
                                       "max_message_bytes": 4000000, "max_concurrent_streams": 7,
                                       "idle_timeout_seconds": 45})

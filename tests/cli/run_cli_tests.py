@@ -26,7 +26,8 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import cli_context as ctx  # noqa: E402
 import harness  # noqa: E402
 
-MODULES = ["smooth_test", "stream_test", "study_test", "info_test", "batch_test", "capture_test"]
+MODULES = ["smooth_test", "stream_test", "study_test", "info_test", "batch_test", "capture_test",
+           "operations_test", "retry_test"]
 
 
 def main():

@@ -7,27 +7,34 @@
 # and run it with --scale smoothd=1.
 name: smoothd
 
-# Both services run the one image; both say how to build it so that Compose never tries to
-# pull "smoothd:latest" from a registry.
+# Both services run the one image; both say how to build it so that Compose builds it rather
+# than pulling it from a registry. The tag is the project's version (CMakeLists.txt
+# project(VERSION)), as in docker/k8s.
 x-smoothd-image: &smoothd-image
   build:
     context: ..
     dockerfile: docker/Dockerfile
-  image: smoothd:latest
+  image: smoothd:0.1.0
 
 services:
   smoothd:
     <<: *smoothd-image
-    # The image's ENTRYPOINT listens on 0.0.0.0:50051; these flags come after it.
-    command: ["--drain_timeout=25s", "--log_rpcs=true"]
+    # The image's ENTRYPOINT listens on 0.0.0.0:50051; these flags come after it. No
+    # --memory_budget: smoothd takes 70% of its cgroup's memory limit, the 2G below (1.4 GiB;
+    # three quarters of it for calls, a quarter for gRPC's buffers). Prometheus text on
+    # smoothd:9090/metrics inside the project network. A GOAWAY every 5 minutes makes clients
+    # re-resolve `smoothd` and reach replicas added by --scale (docs/operations.md).
+    command: ["--drain_timeout=25s", "--log_rpcs=true", "--metrics_listen=0.0.0.0:9090",
+              "--max_connection_age=5m", "--max_connection_age_grace=30m"]
     expose:
       - "50051"
+      - "9090"
     deploy:
       replicas: 2
       resources:
         limits:
           cpus: "1.0"
-          memory: 512M
+          memory: 2G
     healthcheck:
       test: ["CMD", "/usr/local/bin/smoothctl", "health", "--server", "127.0.0.1:50051",
              "--timeout", "2s"]

@@ -58,3 +58,8 @@ endif()
 add_subdirectory(cli)
 smoothd_add_tests(security smoothd_server_lib)
 add_subdirectory(reliability)
+# The deployment files agree with each other and with the server (image tag, metrics port,
+# memory limit and budget, connection age): tests/deploy/manifests_test.py, with Debian's PyYAML.
+add_test(NAME deploy_manifests
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/deploy/manifests_test.py)
+set_tests_properties(deploy_manifests PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 60)

@@ -3,6 +3,8 @@
 # ClusterIP Service would give. Clients dial
 #   dns:///smoothd-headless.<namespace>.svc.cluster.local:50051
 # with the service config {"loadBalancingConfig":[{"round_robin":{}}]}. See docs/deploy.md.
+# The metrics port is here too, for a ServiceMonitor (servicemonitor.yaml) to select by name;
+# gRPC clients ignore it.
 apiVersion: v1
 kind: Service
 metadata:
@@ -19,3 +21,8 @@ spec:
       targetPort: grpc
       protocol: TCP
       appProtocol: grpc
+    - name: metrics
+      port: 9090
+      targetPort: metrics
+      protocol: TCP
+      appProtocol: http

@@ -1,5 +1,7 @@
 #include "client/retry.h"
 
+#include "absl/strings/match.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -14,6 +16,7 @@ namespace smoothd::client {
 
 std::optional<absl::Duration> RetryDelay(const grpc::Status& status) {
   if (status.error_code() != grpc::StatusCode::RESOURCE_EXHAUSTED) return std::nullopt;
+  if (absl::StartsWith(status.error_message(), kTransportRefusal)) return kTransportRetryDelay;
   google::rpc::Status details;
   if (status.error_details().empty() || !details.ParseFromString(status.error_details())) {
     return std::nullopt;

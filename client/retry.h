@@ -15,6 +15,7 @@
 #include <string>
 
 #include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
 #include "absl/time/time.h"
 #include "client/args.h"
 #include "grpcpp/grpcpp.h"
@@ -31,9 +32,17 @@ inline constexpr double kMaxJitter = 1.5;
 // 0.4 s, ...): long enough for round_robin to see the replica gone.
 inline constexpr absl::Duration kUnavailableBackoff = absl::Milliseconds(200);
 
-// The retry_delay of the google.rpc.RetryInfo in a RESOURCE_EXHAUSTED status's details.
-// nullopt for any other code, for details that are absent or do not parse, and for details
-// without a RetryInfo: a refusal not to retry. A negative delay is zero.
+// gRPC's own refusal of a new stream when the server's transport is short of memory (its
+// grpc::ResourceQuota nearly spent: HTTP/2 RST_STREAM ENHANCE_YOUR_CALM, which the client's gRPC
+// reports as RESOURCE_EXHAUSTED with this message and no details). The call never started on the
+// server: it is retried after kTransportRetryDelay.
+inline constexpr absl::string_view kTransportRefusal = "Received RST_STREAM with error code 11";
+inline constexpr absl::Duration kTransportRetryDelay = absl::Seconds(1);
+
+// The retry_delay of the google.rpc.RetryInfo in a RESOURCE_EXHAUSTED status's details, or
+// kTransportRetryDelay for kTransportRefusal. nullopt for any other code, for details that are
+// absent or do not parse, and for details without a RetryInfo: a refusal not to retry. A
+// negative delay is zero.
 std::optional<absl::Duration> RetryDelay(const grpc::Status& status);
 
 // Time as the retries see it: the real clock, or a test's.

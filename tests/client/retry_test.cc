@@ -156,6 +156,19 @@ TEST(RetryDelayTest, ReadsTheRetryInfoOfAResourceExhausted) {
   EXPECT_EQ(RetryDelay(Refusal(kBusy, absl::Seconds(-3))), absl::ZeroDuration());
 }
 
+TEST(RetryDelayTest, TheTransportsRefusalOfANewStreamIsRetriedAfterASecond) {
+  // gRPC's client reports the server transport's RST_STREAM ENHANCE_YOUR_CALM (its resource
+  // quota nearly spent) as RESOURCE_EXHAUSTED with this message and no details.
+  EXPECT_EQ(RetryDelay(grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
+                                    "Received RST_STREAM with error code 11")),
+            kTransportRetryDelay);
+  EXPECT_EQ(kTransportRetryDelay, absl::Seconds(1));
+  // The same words under another code are not it.
+  EXPECT_EQ(RetryDelay(grpc::Status(grpc::StatusCode::UNAVAILABLE,
+                                    "Received RST_STREAM with error code 11")),
+            std::nullopt);
+}
+
 TEST(RetryDelayTest, IsNoneWithoutARetryInfoOrForAnotherCode) {
   EXPECT_EQ(RetryDelay(grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED, kTooLarge)),
             std::nullopt);

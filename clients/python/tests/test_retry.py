@@ -186,6 +186,15 @@ def test_retry_delay_reads_the_retry_info_of_a_resource_exhausted():
     assert _retry.retry_delay(_RpcError(refusal(BUSY, (2, 0), before=reason))) == 2.0
 
 
+def test_the_transports_refusal_of_a_new_stream_is_retried_after_a_second():
+    # gRPC reports the server transport's RST_STREAM ENHANCE_YOUR_CALM (its resource quota
+    # nearly spent) as RESOURCE_EXHAUSTED with this message and no details.
+    refused = _Status(grpc.StatusCode.RESOURCE_EXHAUSTED, "Received RST_STREAM with error code 11")
+    assert _retry.retry_delay(_RpcError(refused)) == 1.0
+    other = _Status(grpc.StatusCode.UNAVAILABLE, "Received RST_STREAM with error code 11")
+    assert _retry.retry_delay(_RpcError(other)) is None
+
+
 def test_retry_delay_is_none_without_a_retry_info_or_for_another_code():
     assert _retry.retry_delay(_RpcError(refusal(TOO_LARGE))) is None
     assert _retry.retry_delay(_RpcError(_Status(grpc.StatusCode.RESOURCE_EXHAUSTED,

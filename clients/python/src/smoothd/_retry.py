@@ -48,12 +48,23 @@ def _messages():
 Status, RetryInfo = _messages()
 
 
+# gRPC's own refusal of a new stream when the server's transport is short of memory (HTTP/2
+# RST_STREAM ENHANCE_YOUR_CALM: RESOURCE_EXHAUSTED with this message and no details). The call
+# never started on the server: it is retried after TRANSPORT_RETRY_DELAY seconds (as smoothctl
+# does, client/retry.h).
+TRANSPORT_REFUSAL = "Received RST_STREAM with error code 11"
+TRANSPORT_RETRY_DELAY = 1.0
+
+
 def retry_delay(error: grpc.RpcError) -> Optional[float]:
-    """The seconds a RESOURCE_EXHAUSTED error's RetryInfo asks to wait (a negative hint is 0);
-    None for another code, for details that are absent or do not parse, and for details
-    without a RetryInfo: a refusal not to retry."""
+    """The seconds a RESOURCE_EXHAUSTED error's RetryInfo asks to wait (a negative hint is 0), or
+    TRANSPORT_RETRY_DELAY for the transport's refusal; None for another code, for details that
+    are absent or do not parse, and for details without a RetryInfo: a refusal not to retry."""
     if not hasattr(error, "code") or error.code() != grpc.StatusCode.RESOURCE_EXHAUSTED:
         return None
+    details_text = error.details() if hasattr(error, "details") else None
+    if isinstance(details_text, str) and details_text.startswith(TRANSPORT_REFUSAL):
+        return TRANSPORT_RETRY_DELAY
     metadata = error.trailing_metadata() if hasattr(error, "trailing_metadata") else None
     details = next((value for key, value in metadata or () if key == STATUS_DETAILS_KEY), None)
     if not isinstance(details, bytes):

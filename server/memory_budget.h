@@ -8,7 +8,6 @@
 #ifndef SMOOTHD_SERVER_MEMORY_BUDGET_H_
 #define SMOOTHD_SERVER_MEMORY_BUDGET_H_
 
-#include <algorithm>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -46,17 +45,14 @@ struct MemoryBudget {
       source;  // How it was chosen: "--memory_budget", "70% of the cgroup limit 1073741824".
 };
 
-// How the budget is split: a quarter is gRPC's own buffers (reads, writes, HPACK tables), the
-// rest is what the calls reserve (server/memory_pool.h).
-inline int64_t TransportShare(int64_t budget) { return budget / 4; }
-inline int64_t CallShare(int64_t budget) { return budget - TransportShare(budget); }
-// The grpc::ResourceQuota that bounds the transport's buffers: its share, but room for at least
-// four of the largest messages. gRPC meets an exhausted quota by closing connections (and every
-// call on them), so a quota smaller than the messages it must carry would kill calls the
-// budget admitted.
-inline int64_t TransportQuota(int64_t budget, int64_t max_message_bytes) {
-  return std::max(TransportShare(budget), 4 * max_message_bytes);
-}
+// How the budget is spent. Calls reserve from all of it (server/memory_pool.h), their
+// transport buffers included: with a budget, a stream's HTTP/2 receive window is fixed at
+// kStreamWindowBytes (no BDP probing growing it), so that what gRPC holds of a call is bounded
+// and counted in its reservation (the window and the response being sent). gRPC's own
+// grpc::ResourceQuota is set to the budget too, as a last resort the reservations keep it from
+// reaching: gRPC meets an exhausted quota by cancelling streams ("Buffers full") and refusing
+// new ones, calls the budget had admitted among them.
+inline constexpr int64_t kStreamWindowBytes = 1 << 20;
 
 // The budget from --memory_budget's value (`flag`, empty = the default share).
 absl::StatusOr<MemoryBudget> ResolveMemoryBudget(absl::string_view flag,

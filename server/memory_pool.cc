@@ -39,7 +39,7 @@ grpc::Status MemoryRefusal(const std::string& what, int64_t needed, int64_t rese
   if (needed > capacity) {
     return grpc::Status(
         grpc::StatusCode::RESOURCE_EXHAUSTED,
-        absl::StrFormat("%s needs %s, more than the server's whole memory for calls (%s of "
+        absl::StrFormat("%s needs %s, more than the server's whole memory budget (%s, "
                         "--memory_budget); send a smaller clip, or in parts",
                         what, Mib(needed), Mib(capacity)));
   }

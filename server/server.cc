@@ -74,12 +74,13 @@ absl::StatusOr<std::unique_ptr<SmoothdServer>> SmoothdServer::Start(const Server
   if (options.channelz) builder.AddChannelArgument(GRPC_ARG_ENABLE_CHANNELZ, 1);
   grpc::ResourceQuota quota("smoothd");
   quota.SetMaxThreads(threads);
-  // gRPC's own buffers (reads, writes, HPACK) are bounded by a share of the budget; the calls
-  // reserve theirs from the service's pool. gRPC meets an exhausted quota by closing
-  // connections, calls and all: the quota is a last resort, never the budget's working limit.
+  // With a budget, what gRPC buffers of a call is bounded (a fixed receive window) and reserved
+  // by the call; the quota is the last resort (server/memory_budget.h).
   if (options.limits.memory_budget > 0) {
-    quota.Resize(static_cast<size_t>(
-        TransportQuota(options.limits.memory_budget, options.limits.max_message_bytes)));
+    builder.AddChannelArgument(GRPC_ARG_HTTP2_BDP_PROBE, 0);
+    builder.AddChannelArgument(GRPC_ARG_HTTP2_STREAM_LOOKAHEAD_BYTES,
+                               static_cast<int>(kStreamWindowBytes));
+    quota.Resize(static_cast<size_t>(options.limits.memory_budget));
   }
   builder.SetResourceQuota(quota);
   s->server_ = builder.BuildAndStart();

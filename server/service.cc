@@ -1,5 +1,7 @@
 #include "server/service.h"
 
+#include <malloc.h>
+
 #include <algorithm>
 #include <chrono>
 #include <deque>
@@ -34,13 +36,17 @@ bool Ended(const grpc::ServerContextBase& context) {
 constexpr absl::Duration kBusyRetryDelay = absl::Milliseconds(500);
 
 // A call's fixed share of the memory budget besides its session's: the reactor, its contexts,
-// the parsing of a small message.
-constexpr int64_t kCallBytes = 64 << 10;
+// the parsing of a small message, and what gRPC's transport holds of it: its receive window
+// (kStreamWindowBytes) and the response being sent (at most a ClipSession chunk, 1 MiB).
+constexpr int64_t kCallBytes = (64 << 10) + kStreamWindowBytes + (1 << 20);
 
 // The messages a call holds at once, as multiples of the largest request it has sent: the one
 // being read, the one being taken, a raw chunk decoded (up to twice its bytes, from float32),
 // and the response made of it.
 constexpr int64_t kMessageCopies = 5;
+
+// A call that reserved this much gives its freed memory back to the system when it ends.
+constexpr int64_t kTrimAfterBytes = 16 << 20;
 
 // Per RESOURCE_EXHAUSTED or UNAVAILABLE, the refusal reason the metrics count.
 void CountRefusal(ServerMetrics& metrics, const grpc::Status& status) {
@@ -116,6 +122,14 @@ class SmoothdService::Call {
     watch_.emplace(service.watchdog_, context);
   }
 
+  // What a large call freed goes back to the system once its client has the status (the
+  // reactor ends after it is sent), rather than staying in malloc's arenas, whose dynamic mmap
+  // threshold keeps buffers of up to 32 MiB: the budget bounds what calls reserve, and the
+  // process's RSS must follow it down.
+  ~Call() {
+    if (trim_) malloc_trim(0);
+  }
+
   // Not OK when the call may not run: UNAUTHENTICATED, RESOURCE_EXHAUSTED, UNAVAILABLE.
   const grpc::Status& refusal() const { return refusal_; }
   Watchdog::Watch& watch() { return *watch_; }
@@ -147,6 +161,7 @@ class SmoothdService::Call {
     // until gRPC has sent it), so that a client that saw its call end can count on the room it
     // left.
     slot_.reset();
+    trim_ = memory_.bytes() >= kTrimAfterBytes;
     memory_.Release();
     return status;
   }
@@ -167,6 +182,7 @@ class SmoothdService::Call {
   std::optional<StreamSlot> slot_;
   std::optional<Watchdog::Watch> watch_;
   MemoryPool::Reservation memory_{service_.memory_};
+  bool trim_ = false;  // The call was large: give the freed memory back when it is gone.
 };
 
 // SmoothClip, top to bottom: the header and the chunks, each handed to the worker pool as it

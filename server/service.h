@@ -33,7 +33,7 @@ class SmoothdService final
         log_rpcs_(log_rpcs),
         tokens_(std::move(tokens)),
         watchdog_(limits.idle_timeout),
-        memory_(CallShare(limits.memory_budget),
+        memory_(limits.memory_budget,
                 [this](int64_t reserved) { metrics_.SetMemory(reserved, limits_.memory_budget); }) {
     metrics_.SetMemory(0, limits_.memory_budget);
   }
@@ -69,7 +69,7 @@ class SmoothdService final
   const std::vector<std::string> tokens_;  // Never logged.
   Watchdog watchdog_;
   ServerMetrics metrics_;
-  MemoryPool memory_;  // CallShare of the budget: what the calls in flight reserve.
+  MemoryPool memory_;  // The budget: what the calls in flight reserve.
   std::atomic<int64_t> clip_ms_{absl::ToInt64Milliseconds(kMemoryRetryDelay)};  // Running mean.
   std::atomic<bool> draining_{false};
   std::atomic<int64_t> active_{0};

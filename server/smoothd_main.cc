@@ -43,9 +43,9 @@ ABSL_FLAG(absl::Duration, idle_timeout, smoothd::server::ServerLimits{}.idle_tim
 ABSL_FLAG(std::string, memory_budget, "",
           "Memory the calls in flight may hold together: bytes with a unit (800Mi, 2G, 1.5GiB) "
           "or a share (70%) of the memory the process may use (its cgroup's limit, else the "
-          "machine's). Empty = 70%. A quarter bounds gRPC's own buffers; a call that does not "
-          "fit in the rest waits --memory_wait, then is refused RESOURCE_EXHAUSTED with a retry "
-          "hint.");
+          "machine's). Empty = 70%. Calls reserve from it, gRPC's buffers of them included; a "
+          "call that does not fit waits --memory_wait, then is refused RESOURCE_EXHAUSTED with a "
+          "retry hint.");
 ABSL_FLAG(absl::Duration, memory_wait, smoothd::server::ServerLimits{}.memory_wait,
           "How long a SmoothClip that does not fit the memory budget waits for room before it "
           "is refused.");

@@ -62,7 +62,7 @@ TEST(MemoryPoolTest, WhatCanNeverFitIsRefusedAtOnceWithoutAHint) {
   EXPECT_LT(absl::Now() - start, absl::Seconds(10));  // Not the 30 s wait: it cannot help.
   EXPECT_EQ(s.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
   EXPECT_EQ(s.error_message(),
-            "this clip needs 11.0 MiB, more than the server's whole memory for calls (10.0 MiB of "
+            "this clip needs 11.0 MiB, more than the server's whole memory budget (10.0 MiB, "
             "--memory_budget); send a smaller clip, or in parts");
   EXPECT_EQ(testing::RetryDelayMs(s), -1);
 }

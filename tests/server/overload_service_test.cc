@@ -22,8 +22,8 @@ using testing::BitwiseEqual;
 using testing::ClipRequests;
 
 constexpr int64_t kMiB = 1 << 20;
-// A budget (8 MiB: 6 MiB for calls) that holds one clip of kFrames x kChannels (its samples,
-// the none filter's output, its responses: about 4.6 MiB) but not two.
+// A budget (8 MiB) that holds one clip of kFrames x kChannels (its samples, its responses, its
+// transport buffers: about 5.5 MiB) but not two.
 constexpr int64_t kBudget = 8 * kMiB;
 constexpr int64_t kFrames = 20000;
 constexpr int64_t kChannels = 4;
@@ -105,8 +105,8 @@ TEST(OverloadServiceTest, AClipThatDoesNotFitIsRefusedWithARetryHintAndFitsOnceR
   // One clip's reservation covers its samples, the none filter's output and its responses; two
   // are more than the calls' share.
   EXPECT_GT(one_clip, kFrames * kChannels * 16);
-  EXPECT_LE(one_clip, CallShare(kBudget));
-  EXPECT_GT(2 * one_clip, CallShare(kBudget));
+  EXPECT_LE(one_clip, kBudget);
+  EXPECT_GT(2 * one_clip, kBudget);
 
   const testing::ClipCall refused = testing::RunClip(
       server.stub(), testing::SimpleHeader(kChannels, testing::NoneSpec(), kFrames), clip);
@@ -115,7 +115,7 @@ TEST(OverloadServiceTest, AClipThatDoesNotFitIsRefusedWithARetryHintAndFitsOnceR
   EXPECT_TRUE(absl::StartsWith(refused.status.error_message(),
                                "server busy: this clip (20000 frames x 4 channels) needs "))
       << refused.status.error_message();
-  EXPECT_TRUE(absl::EndsWith(refused.status.error_message(), " of 6.0 MiB is free; retry later"))
+  EXPECT_TRUE(absl::EndsWith(refused.status.error_message(), " of 8.0 MiB is free; retry later"))
       << refused.status.error_message();
   EXPECT_EQ(testing::RetryDelayMs(refused.status), absl::ToInt64Milliseconds(kMemoryRetryDelay));
   EXPECT_TRUE(refused.responses.empty());  // Refused before any frame came back.
@@ -174,7 +174,7 @@ TEST(OverloadServiceTest, AClipLargerThanTheWholeBudgetIsRefusedWithoutAHint) {
                                "this clip (60000 frames x 100 channels) needs "))
       << call.status.error_message();
   EXPECT_TRUE(absl::EndsWith(call.status.error_message(),
-                             ", more than the server's whole memory for calls (6.0 MiB of "
+                             ", more than the server's whole memory budget (8.0 MiB, "
                              "--memory_budget); send a smaller clip, or in parts"))
       << call.status.error_message();
   EXPECT_EQ(testing::RetryDelayMs(call.status), -1);
@@ -192,8 +192,8 @@ TEST(OverloadServiceTest, AClipWithoutADeclaredCountReservesAsItsChunksArrive) {
       testing::RunClip(server.stub(), testing::SimpleHeader(kChannels, centered), clip);
   EXPECT_EQ(call.status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED)
       << testing::StatusText(call.status);
-  EXPECT_TRUE(absl::StrContains(call.status.error_message(),
-                                "more than the server's whole memory for calls"))
+  EXPECT_TRUE(
+      absl::StrContains(call.status.error_message(), "more than the server's whole memory budget"))
       << call.status.error_message();
   EXPECT_EQ(testing::RetryDelayMs(call.status), -1);
   EXPECT_TRUE(call.responses.empty());

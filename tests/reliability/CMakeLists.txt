@@ -22,3 +22,6 @@ foreach(source ${reliability_tests})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
     PROPERTIES TIMEOUT 150 RUN_SERIAL TRUE LABELS reliability)
 endforeach()
+# The overload test also runs `smoothctl batch` against a small budget.
+target_compile_definitions(overload_test PRIVATE SMOOTHCTL_BINARY="$<TARGET_FILE:smoothctl>")
+add_dependencies(overload_test smoothctl)

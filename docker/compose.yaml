@@ -21,7 +21,7 @@ services:
     <<: *smoothd-image
     # The image's ENTRYPOINT listens on 0.0.0.0:50051; these flags come after it. No
     # --memory_budget: smoothd takes 70% of its cgroup's memory limit, the 2G below (1.4 GiB;
-    # three quarters of it for calls, a quarter for gRPC's buffers). Prometheus text on
+    # what the calls reserve from, gRPC's buffers included). Prometheus text on
     # smoothd:9090/metrics inside the project network. A GOAWAY every 5 minutes makes clients
     # re-resolve `smoothd` and reach replicas added by --scale (docs/operations.md).
     command: ["--drain_timeout=25s", "--log_rpcs=true", "--metrics_listen=0.0.0.0:9090",

@@ -7,8 +7,8 @@
 # terminationGracePeriodSeconds (35) covers preStop + drain with a margin before SIGKILL.
 #
 # Memory: --memory_budget is left unset, so smoothd takes 70% of its cgroup's memory limit,
-# i.e. of resources.limits.memory below (2Gi: a budget of 1.4 GiB, of which a quarter bounds
-# gRPC's transport buffers and three quarters, 1.05 GiB, is what calls reserve); the other 30%
+# i.e. of resources.limits.memory below (2Gi: a budget of 1.4 GiB that the calls reserve from,
+# gRPC's transport buffers of them included); the other 30%
 # covers the process itself (~20 MiB idle) and allocator slack. Change the limit and the budget
 # follows. The request equals the limit so that the node really has that memory: a pod
 # scheduled on less could be OOM-killed inside its budget. Sizing: docs/operations.md.

@@ -84,14 +84,15 @@ class FakeSmoothd final : public v1::Smoothd::Service {
     }
     std::string raw;
     while (stream->Read(&request)) raw += request.frames().raw_samples();
+    const int64_t frame_count = static_cast<int64_t>(raw.size() / 8 / width);
     v1::SmoothClipResponse response;
     v1::ClipFrames* frames = response.mutable_frames();
-    frames->set_frame_count(static_cast<int64_t>(raw.size() / 8 / width));
+    frames->set_frame_count(frame_count);
     frames->set_raw_encoding(v1::SAMPLE_ENCODING_FLOAT64_LE);
     frames->set_raw_samples(raw);
     stream->Write(response);
-    response.Clear();
-    response.mutable_summary()->set_frames(frames->frame_count());
+    response.Clear();  // `frames` is gone with it.
+    response.mutable_summary()->set_frames(frame_count);
     stream->Write(response);
     return grpc::Status::OK;
   }

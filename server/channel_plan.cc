@@ -1,5 +1,7 @@
 #include "server/channel_plan.h"
 
+#include <algorithm>
+
 #include "absl/container/flat_hash_map.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
@@ -96,6 +98,16 @@ absl::StatusOr<ChannelPlan> PlanChannels(
     plan.group_of[static_cast<size_t>(c)] = group_of_spec[spec];
   }
   return plan;
+}
+
+void CountChannels(ChannelsByFilter& counts, absl::string_view filter, int64_t channels) {
+  auto it = std::find_if(counts.begin(), counts.end(),
+                         [&](const auto& entry) { return entry.first == filter; });
+  if (it == counts.end()) {
+    counts.emplace_back(std::string(filter), channels);
+  } else {
+    it->second += channels;
+  }
 }
 
 }  // namespace smoothd::server

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -14,6 +15,11 @@
 #include "smoothd/v1/smoothd.pb.h"
 
 namespace smoothd::server {
+
+// Channels per filter name, in the order the filters first appear (the metrics' samples by
+// filter): CountChannels adds `channels` to `filter`'s entry.
+using ChannelsByFilter = std::vector<std::pair<std::string, int64_t>>;
+void CountChannels(ChannelsByFilter& counts, absl::string_view filter, int64_t channels);
 
 struct ChannelGroup {
   ResolvedFilter filter;

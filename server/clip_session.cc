@@ -506,20 +506,20 @@ int64_t ClipSession::HeldBytes(int64_t frames) const {
   const int64_t kept = answers_early_ ? std::max<int64_t>(0, frames - sent_frames_) : frames;
   // Responses: kQueued being made or written and as many kept to be refilled (service.cc),
   // each of ChunkFrames() frames of every array.
-  const int64_t response = std::min(frames, ChunkFrames()) * channels() * (1 + derivatives_) *
-                           wire::ValueBytes(response_encoding_ == v1::SAMPLE_ENCODING_UNSPECIFIED
-                                                ? v1::SAMPLE_ENCODING_FLOAT64_LE
-                                                : response_encoding_);
   constexpr int64_t kPerChannel = 1024;  // Names, plans, metrics, reports.
-  return kept * per_frame + 4 * (response + kResponseFramingBytes) + channels() * kPerChannel;
+  return kept * per_frame + 4 * ResponseBytes(std::min(frames, ChunkFrames())) +
+         channels() * kPerChannel;
 }
 
 int64_t ClipSession::ResponseBytes() const {
-  if (channels() == 0) return 0;
-  return ChunkFrames() * channels() * (1 + derivatives_) *
-             wire::ValueBytes(response_encoding_ == v1::SAMPLE_ENCODING_UNSPECIFIED
-                                  ? v1::SAMPLE_ENCODING_FLOAT64_LE
-                                  : response_encoding_) +
+  return channels() == 0 ? 0 : ResponseBytes(ChunkFrames());
+}
+
+int64_t ClipSession::ResponseBytes(int64_t frames) const {
+  const v1::SampleEncoding encoding = response_encoding_ == v1::SAMPLE_ENCODING_UNSPECIFIED
+                                          ? v1::SAMPLE_ENCODING_FLOAT64_LE
+                                          : response_encoding_;
+  return frames * channels() * (1 + derivatives_) * wire::ValueBytes(encoding) +
          kResponseFramingBytes;
 }
 
@@ -533,17 +533,9 @@ int64_t ClipSession::FramesIn(const v1::FrameChunk& chunk) const {
   return values / channels;
 }
 
-std::vector<std::pair<std::string, int64_t>> ClipSession::channels_by_filter() const {
-  std::vector<std::pair<std::string, int64_t>> out;
-  for (const auto& group : groups_) {
-    const std::string name(group->filter().name());
-    auto it = std::find_if(out.begin(), out.end(), [&](const auto& e) { return e.first == name; });
-    if (it == out.end()) {
-      out.emplace_back(name, group->width());
-    } else {
-      it->second += group->width();
-    }
-  }
+ChannelsByFilter ClipSession::channels_by_filter() const {
+  ChannelsByFilter out;
+  for (const auto& group : groups_) CountChannels(out, group->filter().name(), group->width());
   return out;
 }
 

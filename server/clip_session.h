@@ -62,7 +62,7 @@ class ClipSession {
   int64_t FramesIn(const v1::FrameChunk& chunk) const;
   int64_t declared_frames() const { return header_.frame_count(); }
   // Channels per filter (name, channels), for the metrics' samples by filter.
-  std::vector<std::pair<std::string, int64_t>> channels_by_filter() const;
+  ChannelsByFilter channels_by_filter() const;
 
   // For the RPC log.
   int64_t frames() const { return frames_; }
@@ -78,6 +78,7 @@ class ClipSession {
   absl::Status CheckChannels(const Group& group) const;
   absl::Status Smooth(Group& group);
   int64_t ChunkFrames() const;
+  int64_t ResponseBytes(int64_t frames) const;  // A response of `frames` frames of every array.
   void NextFrames(v1::SmoothClipResponse& response);
   void QueueAnswered();
   void AnsweredChunk(int64_t count, v1::SmoothClipResponse& response);

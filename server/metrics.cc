@@ -38,6 +38,7 @@
 #include "prometheus/metric_family.h"
 #include "prometheus/registry.h"
 #include "prometheus/text_serializer.h"
+#include "server/code_name.h"
 #include "smoothd_version.h"
 
 namespace smoothd::server {
@@ -53,13 +54,6 @@ const prometheus::Histogram::BucketBoundaries& CallDurationBuckets() {
 
 // Pre-created at 0 so that rate() and absent-series alerts work before the first refusal.
 constexpr const char* kRefusalReasons[] = {"memory", "concurrency", "draining", "unauthenticated"};
-
-// gRPC's codes are the canonical ones absl::StatusCode also numbers (OK = 0 ... UNAUTHENTICATED
-// = 16), so absl names them; a number outside that range is labelled as the number.
-std::string CodeName(grpc::StatusCode code) {
-  std::string name = absl::StatusCodeToString(static_cast<absl::StatusCode>(code));
-  return name.empty() ? absl::StrCat(static_cast<int>(code)) : name;
-}
 
 prometheus::MetricFamily OneValue(std::string name, std::string help, prometheus::MetricType type,
                                   double value) {

@@ -12,6 +12,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
 #include "grpc/support/log.h"
+#include "server/code_name.h"
 
 namespace smoothd::server {
 namespace {
@@ -31,12 +32,6 @@ void WriteLine(const std::string& line) {
 std::string Now() {
   return absl::FormatTime("%Y-%m-%dT%H:%M:%E3SZ", absl::Now(), absl::UTCTimeZone());
 }
-
-constexpr const char* kCodeNames[] = {
-    "OK",        "CANCELLED",      "UNKNOWN",           "INVALID_ARGUMENT",   "DEADLINE_EXCEEDED",
-    "NOT_FOUND", "ALREADY_EXISTS", "PERMISSION_DENIED", "RESOURCE_EXHAUSTED", "FAILED_PRECONDITION",
-    "ABORTED",   "OUT_OF_RANGE",   "UNIMPLEMENTED",     "INTERNAL",           "UNAVAILABLE",
-    "DATA_LOSS", "UNAUTHENTICATED"};
 
 }  // namespace
 
@@ -124,15 +119,13 @@ std::string RequestId(const grpc::ServerContextBase& context) {
 void RouteGrpcLogs() { gpr_set_log_function(LogGrpcLine); }
 
 void LogRpc(const RpcLogEntry& e) {
-  const int code = static_cast<int>(e.status.error_code());
-  const char* name = code >= 0 && code <= 16 ? kCodeNames[code] : "UNKNOWN";
   std::string line = absl::StrFormat(
       "{\"ts\":\"%s\",\"level\":\"%s\",\"event\":\"rpc\",\"method\":%s,"
       "\"request_id\":%s,\"peer\":%s,\"frames\":%d,\"channels\":%d,\"filter\":%s,"
       "\"duration_ms\":%.3f,\"status\":\"%s\"",
       Now(), RpcLevel(e.status.error_code()), JsonString(e.method), JsonString(e.request_id),
       JsonString(e.peer), e.frames, e.channels, JsonString(e.filter),
-      absl::ToDoubleMilliseconds(e.duration), name);
+      absl::ToDoubleMilliseconds(e.duration), CodeName(e.status.error_code()));
   if (!e.status.ok()) absl::StrAppend(&line, ",\"message\":", JsonString(e.status.error_message()));
   WriteLine(line + "}");
 }

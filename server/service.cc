@@ -170,7 +170,7 @@ class SmoothdService::Call {
   struct Sizes {
     int64_t frames, channels;
     std::string filters;
-    std::vector<std::pair<std::string, int64_t>> by_filter;
+    ChannelsByFilter by_filter;
   };
   SmoothdService& service_;
   grpc::ServerContextBase* context_;

@@ -274,16 +274,9 @@ int64_t StreamSession::HeldBytes(int64_t channels) {
   return channels * kPerChannel;
 }
 
-std::vector<std::pair<std::string, int64_t>> StreamSession::channels_by_filter() const {
-  std::vector<std::pair<std::string, int64_t>> out;
-  for (const std::string& name : filter_names_) {
-    auto it = std::find_if(out.begin(), out.end(), [&](const auto& e) { return e.first == name; });
-    if (it == out.end()) {
-      out.emplace_back(name, 1);
-    } else {
-      ++it->second;
-    }
-  }
+ChannelsByFilter StreamSession::channels_by_filter() const {
+  ChannelsByFilter out;
+  for (const std::string& name : filter_names_) CountChannels(out, name, 1);
   return out;
 }
 

@@ -38,7 +38,7 @@ class StreamSession {
   // channel its filter, unwrapping, gaps and metrics (the messages are the service's to count).
   static int64_t HeldBytes(int64_t channels);
   // Channels per filter (name, channels), for the metrics' samples by filter.
-  std::vector<std::pair<std::string, int64_t>> channels_by_filter() const;
+  ChannelsByFilter channels_by_filter() const;
 
   int64_t frames() const { return frames_; }
   int64_t channels() const { return static_cast<int64_t>(names_.size()); }

@@ -10,6 +10,16 @@ add_custom_command(
   DEPENDS smoothd_filter_catalog
   COMMENT "Writing smoothctl's filter catalog")
 
+# The report page's HTML, CSS and JavaScript, built in (client/report/report_assets.h).
+set(report_assets ${CMAKE_CURRENT_BINARY_DIR}/report_assets.cc)
+set(report_dir ${CMAKE_CURRENT_SOURCE_DIR}/report)
+add_custom_command(
+  OUTPUT ${report_assets}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${report_assets} -DDIR=${report_dir} -P ${report_dir}/embed_assets.cmake
+  DEPENDS ${report_dir}/embed_assets.cmake ${report_dir}/report.html ${report_dir}/report.css
+    ${report_dir}/report.js
+  COMMENT "Building the report page into smoothctl")
+
 add_library(smoothd_client_lib
   args.cc
   batch_command.cc
@@ -20,6 +30,9 @@ add_library(smoothd_client_lib
   filter_flags.cc
   info_commands.cc
   results_table.cc
+  report/clip_compare.cc
+  report/report_page.cc
+  report_command.cc
   rotation_flags.cc
   retry.cc
   smooth_command.cc
@@ -30,9 +43,10 @@ add_library(smoothd_client_lib
   subcommand.cc
   svg_plot.cc
   ${filter_catalog_data}
+  ${report_assets}
 )
 target_include_directories(smoothd_client_lib PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(smoothd_client_lib PUBLIC smoothd_formats smoothd_proto smoothd_wire smoothd_version
+target_link_libraries(smoothd_client_lib PUBLIC smoothd_formats smoothd_proto smoothd_wire smoothd_core_proto smoothd_version
   smoothd_rpc_status gRPC::grpc++ absl::status absl::statusor absl::strings absl::str_format
   absl::time absl::span)
 

@@ -3,6 +3,8 @@
 #ifndef SMOOTHD_CLIENT_COMMANDS_H_
 #define SMOOTHD_CLIENT_COMMANDS_H_
 
+#include <string>
+
 #include "client/subcommand.h"
 
 namespace smoothd::client {
@@ -14,6 +16,11 @@ Subcommand BatchSubcommand();
 Subcommand DemoSubcommand();
 Subcommand HealthSubcommand();
 Subcommand CapabilitiesSubcommand();
+Subcommand ReportSubcommand();
+
+// Where a report of the smoothed file `smoothed` goes by default: "smooth.report.html" beside
+// "smooth.bvh".
+std::string DefaultReportPath(const std::string& smoothed);
 
 }  // namespace smoothd::client
 

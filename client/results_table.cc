@@ -98,6 +98,19 @@ std::string UnwrappedNote(const Results& results) {
 
 }  // namespace
 
+FitCells FitCellsOf(const Results& results) {
+  FitCells out;
+  const std::vector<const OptionalColumn*> fit = Shown(FitColumns(), results);
+  for (const OptionalColumn* c : fit) out.headers.push_back(c->header);
+  for (const v1::ChannelResult& r : results) {
+    std::vector<std::string>& row = out.rows.emplace_back();
+    for (const OptionalColumn* c : fit) row.push_back(c->has(r) ? c->cell(r) : "-");
+  }
+  return out;
+}
+
+std::string GapsSummary(const v1::ChannelResult& r) { return GapsCell(r); }
+
 std::string ResultsTable(const Results& results) {
   const std::vector<const OptionalColumn*> fit = Shown(FitColumns(), results);
   bool any_gaps = false;

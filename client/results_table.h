@@ -4,12 +4,25 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "google/protobuf/message.h"
 #include "google/protobuf/repeated_field.h"
 #include "smoothd/v1/smoothd.pb.h"
 
 namespace smoothd::client {
+
+// What the server chose or did per channel (rotation group, m, lambda, dof, chosen by, robust):
+// the columns some result has, and each result's cells ("-" where it has nothing); the table's
+// and the report's.
+struct FitCells {
+  std::vector<std::string> headers;
+  std::vector<std::vector<std::string>> rows;  // One per result.
+};
+FitCells FitCellsOf(const google::protobuf::RepeatedPtrField<v1::ChannelResult>& results);
+
+// A channel's gaps, as the table says them: "2 (14 fr) spline, 1 unfilled".
+std::string GapsSummary(const v1::ChannelResult& result);
 
 // channel, filter, [group, m, lambda, dof, chosen by, robust], SM10, SM11, %SM1, SM20, SM21,
 // %SM2, RMS dev, max dev, [gaps], review; a bracketed column only when some channel fills it

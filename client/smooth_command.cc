@@ -2,7 +2,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <string>
+#include <system_error>
 #include <utility>
 #include <vector>
 
@@ -14,6 +16,7 @@
 #include "client/formats/file_io.h"
 #include "client/formats/mocap_clip.h"
 #include "client/progress.h"
+#include "client/report/report_page.h"
 #include "client/results_table.h"
 #include "client/retry.h"
 
@@ -75,6 +78,27 @@ int Smooth(const Command& cmd) {
   smoothed.samples = result->samples;
   if (args.Has("keep-gaps")) KeepGaps(*clip, smoothed.samples);
   if (absl::Status s = WriteClip(smoothed, out, *format); !s.ok()) return cmd.WriteError(s);
+  if (args.Has("report")) {
+    const std::filesystem::path path =
+        std::filesystem::path(args.Get("report")) /
+        std::filesystem::path(DefaultReportPath(to_stdout ? "smoothd" : out)).filename();
+    std::error_code error;
+    std::filesystem::create_directories(args.Get("report"), error);
+    ReportInput report;
+    report.original = &*clip;
+    report.smoothed = &smoothed.samples;
+    report.velocity = &result->velocity;
+    report.acceleration = &result->acceleration;
+    report.summary = &result->summary;
+    report.original_name = InputName(in);
+    report.smoothed_name = OutputName(out);
+    report.made_by = absl::StrCat("smoothed by smoothd at ", file->result.peer, " with ",
+                                  cmd.filter.filter.ShortDebugString());
+    absl::StatusOr<std::string> page = ReportHtml(report);
+    if (!page.ok()) return cmd.Fail(kExitBadInput, page.status().message());
+    if (absl::Status s = WriteFileBytes(path.string(), *page); !s.ok()) return cmd.WriteError(s);
+    std::fprintf(stderr, "smoothctl smooth: report: %s\n", path.string().c_str());
+  }
   for (auto [values, suffix] : {std::pair{&result->velocity, ".velocity.csv"},
                                 std::pair{&result->acceleration, ".acceleration.csv"}}) {
     if (values->empty()) continue;
@@ -148,6 +172,10 @@ Subcommand SmoothSubcommand() {
   s.flags = ClipInputFlags();
   for (FlagSpec& f : ClipOutputFlags(/*gaps=*/true)) s.flags.push_back(std::move(f));
   s.flags.push_back({"json", "", "Print the summary as JSON instead of the table.", ""});
+  s.flags.push_back({"report", "DIR",
+                     "Also write DIR/OUT.report.html: playback, plots and the summary (as "
+                     "smoothctl report, with what the server chose).",
+                     "", false});
   s.flags.push_back({"strict", "", "Exit 1 when a channel or rotation group needs review.", ""});
   s.flags.push_back(RetriesFlag(/*unavailable=*/false));
   s.run = Smooth;

@@ -17,7 +17,7 @@ const std::vector<Subcommand>& Subcommands() {
       smoothd::client::SmoothSubcommand(),       smoothd::client::StreamSubcommand(),
       smoothd::client::StudySubcommand(),        smoothd::client::BatchSubcommand(),
       smoothd::client::DemoSubcommand(),         smoothd::client::HealthSubcommand(),
-      smoothd::client::CapabilitiesSubcommand(),
+      smoothd::client::CapabilitiesSubcommand(), smoothd::client::ReportSubcommand(),
   };
   return *subcommands;
 }

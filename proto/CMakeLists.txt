@@ -55,3 +55,10 @@ add_library(smoothd_rpc_status ${rpc_out}/status.pb.cc ${rpc_out}/error_details.
 target_link_libraries(smoothd_rpc_status PUBLIC protobuf::libprotobuf)
 target_include_directories(smoothd_rpc_status PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 target_compile_options(smoothd_rpc_status PRIVATE -w)  # Generated code.
+
+# The contract's messages to and from core's types (metrics, rotation groups), for the server
+# and smoothctl's report.
+add_library(smoothd_core_proto ${CMAKE_CURRENT_SOURCE_DIR}/core_proto.cc)
+target_link_libraries(smoothd_core_proto PUBLIC smoothd_proto smoothd_core absl::status
+  absl::statusor absl::strings absl::str_format)
+target_include_directories(smoothd_core_proto PUBLIC ${PROJECT_SOURCE_DIR})

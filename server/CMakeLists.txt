@@ -23,7 +23,7 @@ add_library(smoothd_server_lib
   ${filter_descriptors}
 )
 target_include_directories(smoothd_server_lib PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(smoothd_server_lib PUBLIC smoothd_core smoothd_proto smoothd_rpc_status
+target_link_libraries(smoothd_server_lib PUBLIC smoothd_core smoothd_proto smoothd_core_proto smoothd_rpc_status
   smoothd_wire smoothd_version smoothd_metrics gRPC::grpc++ gRPC::grpc++_reflection
   gRPC::grpcpp_channelz absl::flat_hash_map absl::flat_hash_set absl::function_ref
   absl::random_random absl::time

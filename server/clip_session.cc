@@ -12,7 +12,7 @@
 #include "core/signal/angles.h"
 #include "core/signal/gaps.h"
 #include "proto/wire_samples.h"
-#include "server/metrics_proto.h"
+#include "proto/core_proto.h"
 #include "server/offline_filter.h"
 #include "server/release_pages.h"
 #include "server/rotation_plan.h"

@@ -7,58 +7,10 @@
 #include "absl/container/flat_hash_set.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "proto/core_proto.h"
 
 namespace smoothd::server {
-namespace {
-
-absl::StatusOr<RotationSpec> SpecOf(const v1::RotationGroup& group, const std::string& at) {
-  RotationSpec spec;
-  switch (group.form()) {
-    case v1::ROTATION_FORM_EULER_INTRINSIC:
-      spec.form = RotationForm::kEulerIntrinsic;
-      break;
-    case v1::ROTATION_FORM_EULER_EXTRINSIC:
-      spec.form = RotationForm::kEulerExtrinsic;
-      break;
-    case v1::ROTATION_FORM_QUATERNION_WXYZ:
-      spec.form = RotationForm::kQuaternionWxyz;
-      break;
-    case v1::ROTATION_FORM_QUATERNION_XYZW:
-      spec.form = RotationForm::kQuaternionXyzw;
-      break;
-    default:
-      return absl::InvalidArgumentError(
-          absl::StrFormat("%s.form = %d: not a rotation form (EULER_INTRINSIC, EULER_EXTRINSIC, "
-                          "QUATERNION_WXYZ or QUATERNION_XYZW)",
-                          at, group.form()));
-  }
-  const bool euler =
-      spec.form == RotationForm::kEulerIntrinsic || spec.form == RotationForm::kEulerExtrinsic;
-  if (euler) {
-    absl::StatusOr<std::array<int, 3>> axes =
-        ParseEulerOrder(group.order(), absl::StrCat(at, ".order"));
-    if (!axes.ok()) return axes.status();
-    spec.axes = *axes;
-  } else if (!group.order().empty()) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "%s.order = \"%s\": a quaternion has no axis order (leave it empty)", at, group.order()));
-  }
-  switch (group.unit()) {
-    case v1::ANGLE_UNIT_UNSPECIFIED:
-    case v1::ANGLE_UNIT_DEGREES:
-      spec.degrees = true;
-      break;
-    case v1::ANGLE_UNIT_RADIANS:
-      spec.degrees = false;
-      break;
-    default:
-      return absl::InvalidArgumentError(absl::StrFormat(
-          "%s.unit = %d: not an angle unit (DEGREES or RADIANS)", at, group.unit()));
-  }
-  return spec;
-}
-
-}  // namespace
+namespace {}  // namespace
 
 absl::StatusOr<std::vector<RotationPlan>> PlanRotations(
     const google::protobuf::RepeatedPtrField<v1::RotationGroup>& groups,
@@ -80,7 +32,7 @@ absl::StatusOr<std::vector<RotationPlan>> PlanRotations(
       return absl::InvalidArgumentError(absl::StrFormat(
           "%s.name = \"%s\": another rotation group has that name", at, group.name()));
     }
-    absl::StatusOr<RotationSpec> spec = SpecOf(group, at);
+    absl::StatusOr<RotationSpec> spec = RotationSpecOf(group, at);
     if (!spec.ok()) return spec.status();
     RotationPlan planned{group.name(), *spec, {}};
     if (group.channels_size() != spec->width()) {

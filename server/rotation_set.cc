@@ -4,7 +4,7 @@
 #include <string>
 #include <utility>
 
-#include "server/metrics_proto.h"
+#include "proto/core_proto.h"
 #include "server/stream_state.h"
 
 namespace smoothd::server {

@@ -8,7 +8,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "proto/wire_samples.h"
-#include "server/metrics_proto.h"
+#include "proto/core_proto.h"
 #include "server/rotation_plan.h"
 #include "server/status.h"
 #include "server/stream_state.h"

@@ -12,6 +12,7 @@ add_library(smoothd_formats STATIC
   c3d_file.cc
   c3d_format.cc
   file_io.cc
+  figure.cc
 )
 target_include_directories(smoothd_formats PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(smoothd_formats PUBLIC smoothd_proto absl::status absl::statusor absl::strings

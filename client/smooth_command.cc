@@ -155,6 +155,8 @@ Subcommand SmoothSubcommand() {
       "as rotations, not angle by angle (--rotations channels: each channel alone), and\n"
       "their geodesic metrics printed under the table; --rotation-group forms a joint\n"
       "of any clip's channels.\n"
+      "--report DIR also writes DIR/OUT.report.html (as smoothctl report, with what the\n"
+      "server chose per channel): the motion played back, each channel's plots, the table.\n"
       "A call the server refuses for load (RESOURCE_EXHAUSTED with a retry hint) is\n"
       "sent again after the hinted delay, --retries times at most and within --timeout,\n"
       "each retry said in one line on stderr.\n\n"

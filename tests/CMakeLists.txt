@@ -53,6 +53,11 @@ if(SMOOTHD_BUILD_BENCH)
     COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/bench/python_client_bench.py --check
       --smoothd $<TARGET_FILE:smoothd> --proto-dir ${PROJECT_SOURCE_DIR}/proto
       --frames 20000 --channels 32)
+  # The HTML report opened in headless Chromium on a 1-minute clip (bench/report_open.py).
+  add_test(NAME report_open_quick
+    COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/bench/report_open.py --quick
+      --smoothd $<TARGET_FILE:smoothd> --smoothctl $<TARGET_FILE:smoothctl>)
+  set_tests_properties(report_open_quick PROPERTIES TIMEOUT 180)
   set_tests_properties(core_bench_smoke filters_bench_smoke rotation_bench_smoke
     compare_scipy_quick load_clip_smoke
     load_stream_smoke load_clip_ratio python_client_bench_check PROPERTIES TIMEOUT 120)

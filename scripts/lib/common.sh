@@ -18,7 +18,8 @@ SMOOTHD_PACKAGES=(
 # service's from grpc-proto), pytest runs its tests, matplotlib its example, prometheus-client
 # parses the scraped metrics (tests/cli/operations_test.py), yaml reads the deployment
 # manifests (tests/deploy); openssl makes the
-# security tests' certificates; Chromium renders the study report (tests/cli); dpkg-dev
+# security tests' certificates; Chromium renders the study report and, driven through
+# chromium-driver by python3-selenium, the HTML report (tests/cli/report_test.py); dpkg-dev
 # (dpkg-shlibdeps), file and debootstrap make and check the Debian packages
 # (packaging/test-packages.sh). scripts/fuzz installs clang-14 and libclang-rt-14-dev itself.
 SMOOTHD_TEST_PACKAGES=(
@@ -26,7 +27,7 @@ SMOOTHD_TEST_PACKAGES=(
   python3 python3-numpy python3-scipy python3-grpcio python3-protobuf
   python3-pip python3-setuptools python3-wheel python3-pytest python3-matplotlib
   python3-prometheus-client python3-yaml
-  openssl chromium dpkg-dev file debootstrap
+  openssl chromium chromium-driver python3-selenium dpkg-dev file debootstrap
 )
 
 smoothd_log() { printf 'smoothd: %s\n' "$*" >&2; }

@@ -14,3 +14,10 @@ add_test(NAME smoothctl_cli_filters
           --smoothd $<TARGET_FILE:smoothd> --smoothctl $<TARGET_FILE:smoothctl>
           --source-dir ${PROJECT_SOURCE_DIR} filters_test)
 set_tests_properties(smoothctl_cli_filters PROPERTIES TIMEOUT 240)
+# The HTML report (report_test.py), driven in headless Chromium through chromedriver: a test of
+# its own, as it starts a browser.
+add_test(NAME smoothctl_cli_report
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/run_cli_tests.py
+          --smoothd $<TARGET_FILE:smoothd> --smoothctl $<TARGET_FILE:smoothctl>
+          --source-dir ${PROJECT_SOURCE_DIR} report_test)
+set_tests_properties(smoothctl_cli_report PROPERTIES TIMEOUT 300)

@@ -238,14 +238,16 @@
     return { ctx, w, h };
   }
 
-  let drawnPoints = [];  // The last drawing's joints or markers, in CSS pixels of the stage.
+  let drawnPoints = [], drawnIndex = [];  // The last drawing's points (CSS pixels), their nodes.
   function drawFigure(ctx, points, box, color, width, highlight, dot) {
     const [ox, oy, scale] = box;
     const screen = points.map((p) => {
       const v = view(p);
       return [ox + v[0] * scale, oy - v[1] * scale];
     });
-    drawnPoints.push(...screen.filter((s) => Number.isFinite(s[0]) && Number.isFinite(s[1])));
+    screen.forEach((s, i) => {
+      if (Number.isFinite(s[0]) && Number.isFinite(s[1])) { drawnPoints.push(s); drawnIndex.push(i); }
+    });
     ctx.lineCap = "round";
     for (let i = 0; i < nodes.length; i++) {
       const n = nodes[i], s = screen[i];
@@ -279,6 +281,7 @@
     const { ctx, w, h } = sizeCanvas(stage);
     ctx.clearRect(0, 0, w, h);
     drawnPoints = [];
+    drawnIndex = [];
     const raw = positions(frame, "raw"), smooth = positions(frame, "smooth");
     // Fixed: the whole motion in view. Follow: the figure at its largest, centred on it now.
     let b = motionBounds;
@@ -338,6 +341,7 @@
   slider.addEventListener("input", () => setFrame(Number(slider.value)));
   layout.addEventListener("change", drawStage);
   follow.addEventListener("change", drawStage);
+  // Drag: turn the view. Click a joint or marker: plot its channel (one needing review first).
   let turning = null;
   stage.addEventListener("pointerdown", (e) => { turning = [e.clientX, e.clientY, yaw, pitch]; stage.setPointerCapture(e.pointerId); });
   stage.addEventListener("pointermove", (e) => {
@@ -346,7 +350,33 @@
     pitch = Math.max(-1.5, Math.min(1.5, turning[3] + (e.clientY - turning[1]) * 0.01));
     drawStage();
   });
-  stage.addEventListener("pointerup", () => { turning = null; });
+  stage.addEventListener("pointerup", (e) => {
+    const moved = turning ? Math.hypot(e.clientX - turning[0], e.clientY - turning[1]) : 99;
+    turning = null;
+    if (moved < 4) pickNode(e.clientX - stage.getBoundingClientRect().left, e.clientY - stage.getBoundingClientRect().top);
+  });
+  function pickNode(x, y) {
+    let best = -1, distance = 12;
+    drawnPoints.forEach((p, i) => {
+      const d = Math.hypot(p[0] - x, p[1] - y);
+      if (d < distance) { distance = d; best = drawnIndex[i]; }
+    });
+    if (best < 0) return null;
+    const own = nodes[best].rot.concat(nodes[best].trans).map(([c]) => meta.columns[c]).filter((n) => byName.has(n));
+    const name = own.find((n) => reviewColumns.has(meta.columns.indexOf(n))) || own[0];
+    document.getElementById("picked").textContent = nodes[best].name + (name ? ": " + name : ": no channel in this report");
+    if (name) selectChannel(name);
+    return nodes[best].name;
+  }
+  document.addEventListener("keydown", (e) => {
+    const target = e.target.tagName;
+    if (target === "SELECT" || (target === "INPUT" && e.target !== slider) || e.ctrlKey || e.metaKey || e.altKey) return;
+    if (e.key === " ") { setPlaying(!playing); e.preventDefault(); }
+    else if (e.target !== slider && (e.key === "ArrowRight" || e.key === "ArrowLeft")) {
+      setFrame(frame + (e.key === "ArrowRight" ? 1 : -1) * (e.shiftKey ? 10 : 1));
+      e.preventDefault();
+    }
+  });
 
   if (figure.kind === "none") {
     document.querySelectorAll("#playback-section > :not(h2)").forEach((e) => { e.hidden = true; });
@@ -736,6 +766,7 @@
     series: () => series,
     format: { fixed2, general4 },
     screenPoints: () => drawnPoints.map((p) => p.slice()),
+    pickNode,
     selectChannel,
     positions: (f, kind) => positions(f, kind || "raw"),
     nodes: nodes.map((n) => n.name),

@@ -389,6 +389,31 @@ class ReportTest(CliTestCase):
         self.assertEqual(len(points), 2 * len(nodes))
         self.assertTrue(all(p[0] < half for p in points[:len(nodes)]), "original on the left")
         self.assertTrue(all(p[0] > half for p in points[len(nodes):]), "smoothed on the right")
+        # A click on a joint plots its channel: one of its own, one needing review if it has one.
+        self.js("const l = document.getElementById('layout'); l.value = 'overlay'; l.dispatchEvent(new Event('change'));")
+        points = self.js("return smoothdReport.screenPoints()")
+        i = [n["name"] for n in nodes].index(expected[0])
+        stage = self.driver.find_element(By.ID, "stage")
+        from selenium.webdriver.common.action_chains import ActionChains
+        ActionChains(self.driver).move_to_element_with_offset(
+            stage, int(points[len(nodes) + i][0] - stage.size["width"] / 2),
+            int(points[len(nodes) + i][1] - stage.size["height"] / 2)).click().perform()
+        picked = self.js("return smoothdReport.selected()")
+        own = [columns[op[0]] for op in nodes[i]["rot"] + nodes[i]["trans"]]
+        self.assertIn(picked, own)
+        self.assertIn(picked, review)
+        # The keyboard: space plays and pauses, the arrows step.
+        self.js("smoothdReport.setFrame(20)")
+        body = self.driver.find_element(By.TAG_NAME, "body")
+        from selenium.webdriver.common.keys import Keys
+        body.send_keys(Keys.ARROW_RIGHT)
+        self.assertEqual(self.js("return smoothdReport.frame()"), 21)
+        body.send_keys(Keys.SHIFT, Keys.ARROW_LEFT)
+        self.assertEqual(self.js("return smoothdReport.frame()"), 11)
+        body.send_keys(" ")
+        self.assertTrue(self.js("return smoothdReport.playing()"))
+        body.send_keys(" ")
+        self.assertFalse(self.js("return smoothdReport.playing()"))
         # The slider moves the playback too.
         self.js("const s = document.getElementById('frame'); s.value = '5'; s.dispatchEvent(new Event('input'));")
         self.assertEqual(self.js("return smoothdReport.frame()"), 5)

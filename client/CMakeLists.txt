@@ -17,7 +17,9 @@ add_custom_command(
   OUTPUT ${report_assets}
   COMMAND ${CMAKE_COMMAND} -DOUT=${report_assets} -DDIR=${report_dir} -P ${report_dir}/embed_assets.cmake
   DEPENDS ${report_dir}/embed_assets.cmake ${report_dir}/report.html ${report_dir}/report.css
-    ${report_dir}/report.js
+    ${report_dir}/report_format.js ${report_dir}/report_data.js ${report_dir}/report_figure.js
+    ${report_dir}/report_playback.js ${report_dir}/report_plots.js ${report_dir}/report_table.js
+    ${report_dir}/report_main.js
   COMMENT "Building the report page into smoothctl")
 
 add_library(smoothd_client_lib

@@ -1,6 +1,6 @@
 // What a clip's motion looks like: the points to draw per frame (a skeleton's joints, a
 // capture's markers) as forward kinematics of the clip's channels, for smoothctl report, whose
-// page evaluates it (client/report/report.js, tested against scipy in tests/cli/report_test.py).
+// page evaluates it (client/report/report_figure.js, tested against scipy in tests/cli/report_test.py).
 //
 // One rule serves every format. A node's world rotation is its parent's times its own
 //   R = R_parent * pre * R(op_1) * R(op_2) * ... * post   (each op a rotation about x, y or z by

@@ -2,7 +2,7 @@
 // smoothing did to a clip: the motion played back (the figure of client/formats/figure.h,
 // original and smoothed), each channel's signal, residual, velocity and acceleration with a
 // brush to zoom and its gaps, and the summary table, channels needing review first. The page's
-// code is client/report/report.{html,css,js}, built into smoothctl.
+// code is client/report/report.html, report.css and report_*.js, built into smoothctl.
 //
 // The page draws float32 copies of the samples, decimated to the pixels (a min/max per column)
 // and redrawn from the samples when zoomed; every number it prints comes from `summary`.

@@ -127,12 +127,21 @@ function drawLine(ctx, y, x0, x1, toX, toY, pixels) {
   ctx.stroke();
 }
 
-function drawGaps(ctx, toX, top, height, x0, x1) {
+// A gap's frames shaded, orange where the output has values there, grey where not; named
+// when there is room.
+function drawGaps(ctx, toX, top, height, x0, x1, labels) {
   for (const [first, count, filled] of selected.gaps) {
     if (first + count - 1 < x0 - 1 || first > x1 + 1) continue;
     const a = toX(first - 0.5), b = toX(first + count - 0.5);
     ctx.fillStyle = filled ? 'rgba(255,160,0,0.22)' : 'rgba(120,120,120,0.25)';
     ctx.fillRect(a, top, Math.max(1, b - a), height);
+    if (labels && b - a >= 60) {
+      ctx.fillStyle = filled ? '#a05a00' : '#555a61';
+      ctx.font = '10px system-ui, sans-serif';
+      ctx.textAlign = 'center';
+      ctx.textBaseline = 'bottom';
+      ctx.fillText(filled ? 'gap, filled' : 'gap, not filled', (a + b) / 2, top + height - 2);
+    }
   }
 }
 
@@ -145,14 +154,16 @@ function drawPlot(def) {
   const [x0, x1] = range;
   const pw = w - margin.left - margin.right, ph = h - margin.top - margin.bottom;
   const i0 = Math.max(0, Math.floor(x0)), i1 = Math.min(frames - 1, Math.ceil(x1));
-  const [y0, y1] = extent(lines, i0, i1);
+  // The y range: every line's, or the smoothed one's alone (where raw noise would flatten it).
+  const scaled = scaleToSmoothed.checked && lines.length > 1 ? lines.slice(1) : lines;
+  const [y0, y1] = extent(scaled, i0, i1);
   const toX = (f) => margin.left + (f - x0) / Math.max(1e-9, x1 - x0) * pw;
   const toY = (v) => margin.top + (1 - (v - y0) / (y1 - y0)) * ph;
   ctx.save();
   ctx.beginPath();
   ctx.rect(margin.left, margin.top, pw, ph);
   ctx.clip();
-  drawGaps(ctx, toX, margin.top, ph, x0, x1);
+  drawGaps(ctx, toX, margin.top, ph, x0, x1, def.id === 'plot-signal');
   ctx.strokeStyle = '#e6e8eb';
   ctx.lineWidth = 1;
   for (const t of niceTicks(y0, y1, 4)) {
@@ -258,6 +269,25 @@ function setRange(a, b) {
 }
 document.getElementById('reset-zoom').addEventListener('click', () => setRange(0, frames - 1));
 
+const scaleToSmoothed = document.getElementById('scale-smoothed');
+scaleToSmoothed.addEventListener('change', () => drawPlots());
+
+// Under the pointer: the frame, and each plot's values there (the samples, not the drawing's).
+const readout = document.getElementById('readout');
+function showReadout(f) {
+  if (!series || !(f >= 0 && f < frames)) {
+    readout.textContent = '';
+    return;
+  }
+  const i = Math.round(f), unit = unitOf(selected), g = general4;
+  readout.dataset.frame = String(i);
+  readout.textContent = 'frame ' + (i + 1) + ' (' + (i / rate).toFixed(3) + ' s): raw ' +
+      g(series.raw[i]) + ', smoothed ' + g(series.smooth[i]) + ', residual ' +
+      g(series.residual[i]) + ' ' + unit + '; velocity ' + g(series.velRaw[i]) + ' / ' +
+      g(series.velSmooth[i]) + ' ' + unit + '/s; acceleration ' + g(series.accRaw[i]) + ' / ' +
+      g(series.accSmooth[i]) + ' ' + unit + '/s\u00b2 (raw / smoothed)';
+}
+
 // Drag across a plot or the strip: zoom to what was brushed. A click: move the playback there.
 let brush = null;
 function frameAt(canvas, x) {
@@ -272,8 +302,10 @@ for (const canvas of [overview, ...plotDefs.map((d) => document.getElementById(d
     canvas.setPointerCapture(e.pointerId);
   });
   canvas.addEventListener('pointermove', (e) => {
+    const x = e.clientX - canvas.getBoundingClientRect().left;
+    showReadout(frameAt(canvas, x));
     if (!brush || brush.canvas !== canvas) return;
-    brush.x1 = e.clientX - canvas.getBoundingClientRect().left;
+    brush.x1 = x;
     drawPlots();
   });
   canvas.addEventListener('pointerup', () => {

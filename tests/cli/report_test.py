@@ -449,6 +449,20 @@ class ReportTest(CliTestCase):
         first, last = self.js("return smoothdReport.range()")
         self.assertAlmostEqual(first, 0.1 * (frames - 1), delta=frames / area * 2)
         self.assertAlmostEqual(last, 0.2 * (frames - 1), delta=frames / area * 2)
+        # Under the pointer, the samples' values at its frame.
+        ActionChains(self.driver).move_to_element_with_offset(plot, int(64 + 0.5 * area - width / 2), 0).perform()
+        readout = self.driver.find_element(By.ID, "readout")
+        frame = int(readout.get_attribute("data-frame"))
+        self.assertAlmostEqual(frame, 0.15 * (frames - 1), delta=frames / area * 2)
+        raw, smooth = self.js("const s = smoothdReport.series(); return [s.raw[arguments[0]], s.smooth[arguments[0]]]", frame)
+        self.assertIn("frame %d (%.3f s): raw %s, smoothed %s," % (
+            frame + 1, frame / 120.0, "%.4g" % raw, "%.4g" % smooth), readout.text)
+        # "Scale to the smoothed line": the velocity plot redrawn to the smoothed line's range.
+        velocity = _png(self.driver, "plot-velocity")
+        self.driver.find_element(By.ID, "scale-smoothed").click()
+        self.assertFalse(np.array_equal(velocity, _png(self.driver, "plot-velocity")))
+        self.driver.find_element(By.ID, "scale-smoothed").click()
+        self.assertTrue(np.array_equal(velocity, _png(self.driver, "plot-velocity")))
         self.driver.find_element(By.ID, "reset-zoom").click()
         self.assertEqual(self.js("return smoothdReport.range()"), [0, frames - 1])
 

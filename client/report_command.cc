@@ -15,6 +15,7 @@
 #include "client/report/clip_compare.h"
 #include "client/report/report_page.h"
 #include "client/rotation_flags.h"
+#include "core/signal/metrics.h"
 
 namespace smoothd::client {
 
@@ -32,7 +33,7 @@ int Report(const Command& cmd) {
     return cmd.Fail(kExitUsage, "IN and SMOOTHED cannot both be - (stdin)");
   }
   const std::string html = args.Has("html") ? args.Get("html") : DefaultReportPath(out);
-  double threshold = 30.0;
+  double threshold = ReviewThresholds{}.max_pct_sm1;
   if (args.Has("review-threshold")) {
     absl::StatusOr<double> t = args.GetDouble("review-threshold");
     if (!t.ok()) return cmd.Fail(kExitUsage, t.status().message());

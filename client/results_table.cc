@@ -34,19 +34,6 @@ std::string RobustCell(const v1::RobustReport& r) {
                       r.converged() ? "" : ", not converged");
 }
 
-// "2 (14 fr) spline": how many runs of missing samples, how many frames, how they were filled.
-std::string GapsCell(const v1::ChannelResult& r) {
-  int64_t frames = 0, unfilled = 0;
-  for (const v1::Gap& g : r.gaps()) {
-    frames += g.frame_count();
-    if (!g.filled()) ++unfilled;
-  }
-  std::string cell =
-      absl::StrCat(r.gaps_size(), " (", frames, " fr) ", r.gap_fill().empty() ? "?" : r.gap_fill());
-  if (unfilled > 0 && r.gap_fill() != "none") absl::StrAppend(&cell, ", ", unfilled, " unfilled");
-  return cell;
-}
-
 const std::vector<OptionalColumn>& FitColumns() {
   static const std::vector<OptionalColumn>* const columns = new std::vector<OptionalColumn>{
       {"group", [](const v1::ChannelResult& r) { return !r.rotation_group().empty(); },
@@ -109,14 +96,25 @@ FitCells FitCellsOf(const Results& results) {
   return out;
 }
 
-std::string GapsSummary(const v1::ChannelResult& r) { return GapsCell(r); }
+// "2 (14 fr) spline": how many runs of missing samples, how many frames, how they were filled.
+std::string GapsSummary(const v1::ChannelResult& r) {
+  int64_t frames = 0, unfilled = 0;
+  for (const v1::Gap& g : r.gaps()) {
+    frames += g.frame_count();
+    if (!g.filled()) ++unfilled;
+  }
+  std::string cell =
+      absl::StrCat(r.gaps_size(), " (", frames, " fr) ", r.gap_fill().empty() ? "?" : r.gap_fill());
+  if (unfilled > 0 && r.gap_fill() != "none") absl::StrAppend(&cell, ", ", unfilled, " unfilled");
+  return cell;
+}
 
 std::string ResultsTable(const Results& results) {
-  const std::vector<const OptionalColumn*> fit = Shown(FitColumns(), results);
+  const FitCells fit = FitCellsOf(results);
   bool any_gaps = false;
   for (const v1::ChannelResult& r : results) any_gaps |= r.gaps_size() > 0;
   std::vector<std::string> header = {"channel", "filter"};
-  for (const OptionalColumn* c : fit) header.push_back(c->header);
+  header.insert(header.end(), fit.headers.begin(), fit.headers.end());
   for (const char* h : {"SM10", "SM11", "%SM1", "SM20", "SM21", "%SM2", "RMS dev", "max dev"}) {
     header.push_back(h);
   }
@@ -129,18 +127,19 @@ std::string ResultsTable(const Results& results) {
     }
   }
   auto f = [](double v) { return absl::StrFormat("%.2f", v); };
-  for (const v1::ChannelResult& r : results) {
+  for (int i = 0; i < results.size(); ++i) {
+    const v1::ChannelResult& r = results[i];
     const v1::ChannelMetrics& m = r.metrics();
     std::vector<std::string> row = {
         r.name(), r.regularized() ? absl::StrCat(r.filter(), " (gap penalty)") : r.filter()};
-    for (const OptionalColumn* c : fit) row.push_back(c->has(r) ? c->cell(r) : "-");
+    row.insert(row.end(), fit.rows[i].begin(), fit.rows[i].end());
     for (double v :
          {m.sm1_before(), m.sm1_after(), m.pct_sm1(), m.sm2_before(), m.sm2_after(), m.pct_sm2()}) {
       row.push_back(f(v));
     }
     row.push_back(absl::StrFormat("%.4g", m.rms_deviation()));
     row.push_back(m.has_max_abs_deviation() ? absl::StrFormat("%.4g", m.max_abs_deviation()) : "-");
-    if (any_gaps) row.push_back(r.gaps_size() > 0 ? GapsCell(r) : "-");
+    if (any_gaps) row.push_back(r.gaps_size() > 0 ? GapsSummary(r) : "-");
     row.push_back(m.needs_review() ? "REVIEW" : "");
     table.AddRow(std::move(row));
   }

@@ -1,6 +1,7 @@
 #include "client/formats/bvh_format.h"
 
 #include <algorithm>
+#include <array>
 #include <cstddef>
 #include <memory>
 #include <optional>
@@ -41,6 +42,7 @@ char RotationAxis(absl::string_view channel) {
 struct Hierarchy {
   std::vector<MocapChannel> channels;
   std::vector<RotationGroupInfo> rotation_groups;
+  std::vector<BvhLayout::Joint> joints;
 };
 
 // Recursive descent over the HIERARCHY's tokens: braces and keywords may share lines.
@@ -63,7 +65,7 @@ class HierarchyParser {
       if (!absl::EqualsIgnoreCase(keyword.text, "ROOT")) {
         return ErrorAt(keyword.line, absl::StrCat("expected ROOT, found '", keyword.text, "'"));
       }
-      if (absl::Status s = ParseJoint("ROOT", 0); !s.ok()) return s;
+      if (absl::Status s = ParseJoint("ROOT", 0, -1); !s.ok()) return s;
     }
     if (hierarchy_.channels.empty()) {
       return ErrorAt(motion_line_, "expected a ROOT joint before MOTION");
@@ -85,25 +87,27 @@ class HierarchyParser {
   }
 
   // After a ROOT or JOINT keyword: its name, then "{ ... }".
-  absl::Status ParseJoint(absl::string_view kind, int depth) {
+  absl::Status ParseJoint(absl::string_view kind, int depth, int parent) {
     if (depth > kMaxJointDepth) return ErrorAt(tokens_[next_ - 1].line, "joints nested too deep");
     if (next_ >= tokens_.size())
       return ErrorAt(EndLine(), absl::StrCat("expected a name after ", kind));
     const Token name = tokens_[next_++];
     const std::string what = absl::StrCat(kind, " ", name.text);
+    const int joint = static_cast<int>(hierarchy_.joints.size());
+    hierarchy_.joints.push_back({std::string(name.text), parent, {0, 0, 0}, {}});
     if (absl::Status s = Expect("{", absl::StrCat("after ", what)); !s.ok()) return s;
     while (next_ < tokens_.size()) {
       const Token& t = tokens_[next_++];
       if (t.text == "}") return absl::OkStatus();
       absl::Status s;
       if (absl::EqualsIgnoreCase(t.text, "OFFSET")) {
-        s = SkipOffset(what, t.line);
+        s = ParseOffset(what, t.line, hierarchy_.joints[joint].offset);
       } else if (absl::EqualsIgnoreCase(t.text, "CHANNELS")) {
-        s = ParseChannels(name.text, what, t.line);
+        s = ParseChannels(name.text, what, t.line, joint);
       } else if (absl::EqualsIgnoreCase(t.text, "JOINT")) {
-        s = ParseJoint("JOINT", depth + 1);
+        s = ParseJoint("JOINT", depth + 1, joint);
       } else if (absl::EqualsIgnoreCase(t.text, "End")) {
-        s = ParseEndSite(what);
+        s = ParseEndSite(what, joint);
       } else {
         s = ErrorAt(t.line, absl::StrCat("unexpected '", t.text, "' in ", what,
                                          ": expected OFFSET, CHANNELS, JOINT, End Site or '}'"));
@@ -113,28 +117,35 @@ class HierarchyParser {
     return ErrorAt(EndLine(), absl::StrCat("expected '}' closing ", what, " before ", EndWhat()));
   }
 
-  absl::Status ParseEndSite(const std::string& parent) {
+  absl::Status ParseEndSite(const std::string& parent, int joint) {
     if (absl::Status s = Expect("Site", "after End"); !s.ok()) return s;
     const std::string what = absl::StrCat("End Site of ", parent);
+    hierarchy_.joints.push_back(
+        {absl::StrCat(hierarchy_.joints[joint].name, ".end"), joint, {0, 0, 0}, {}});
+    std::array<double, 3>& offset = hierarchy_.joints.back().offset;
     if (absl::Status s = Expect("{", absl::StrCat("after ", what)); !s.ok()) return s;
     if (absl::Status s = Expect("OFFSET", absl::StrCat("in ", what)); !s.ok()) return s;
-    if (absl::Status s = SkipOffset(what, tokens_[next_ - 1].line); !s.ok()) return s;
+    if (absl::Status s = ParseOffset(what, tokens_[next_ - 1].line, offset); !s.ok()) return s;
     return Expect("}", absl::StrCat("closing ", what));
   }
 
-  absl::Status SkipOffset(const std::string& what, size_t line) {
+  absl::Status ParseOffset(const std::string& what, size_t line, std::array<double, 3>& offset) {
     for (int i = 0; i < 3; ++i, ++next_) {
-      if (next_ >= tokens_.size() || !ParseNumber(tokens_[next_].text)) {
+      const std::optional<double> v =
+          next_ < tokens_.size() ? ParseNumber(tokens_[next_].text) : std::nullopt;
+      if (!v.has_value()) {
         return ErrorAt(next_ < tokens_.size() ? tokens_[next_].line : line,
                        absl::StrCat("expected 3 numbers after OFFSET in ", what));
       }
+      offset[i] = *v;
     }
     return absl::OkStatus();
   }
 
   // The names must share the CHANNELS line: otherwise a short list would swallow the next
   // JOINT as a channel name, and the error would point far from the mistake.
-  absl::Status ParseChannels(absl::string_view joint, const std::string& what, size_t line) {
+  absl::Status ParseChannels(absl::string_view joint, const std::string& what, size_t line,
+                             int index) {
     int count = 0;
     if (next_ >= tokens_.size() || !absl::SimpleAtoi(tokens_[next_].text, &count) || count < 0) {
       return ErrorAt(line, absl::StrCat("expected a channel count after CHANNELS in ", what));
@@ -157,6 +168,7 @@ class HierarchyParser {
         if (axis != 0) group.order.push_back(axis);
         group.channels.push_back(channels.size());
       }
+      hierarchy_.joints[index].channels.push_back(channels.size());
       channels.push_back({absl::StrCat(joint, ".", channel), kind});
     }
     // The CHANNELS order is the order of the rotations, each about the axes the previous ones
@@ -223,6 +235,7 @@ absl::StatusOr<MocapClip> ReadBvh(const std::string& path) {
   layout->eol = file->eol;
   layout->final_eol = file->final_eol;
   for (const MocapChannel& c : *channels) layout->channel_names.push_back(c.name);
+  layout->joints = std::move(parsed->joints);
 
   size_t i = motion + 1;
   while (i < lines.size() && IsBlank(lines[i])) ++i;

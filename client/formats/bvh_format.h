@@ -12,6 +12,8 @@
 #ifndef SMOOTHD_CLIENT_FORMATS_BVH_FORMAT_H_
 #define SMOOTHD_CLIENT_FORMATS_BVH_FORMAT_H_
 
+#include <array>
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -25,6 +27,17 @@ namespace smoothd::client {
 // What a BVH writer gives back unchanged: the text through "MOTION", the frame lines' labels,
 // and the layout of a motion line.
 struct BvhLayout : ClipLayout {
+  // The hierarchy as read, for drawing it (client/formats/figure.h): each ROOT, JOINT and End
+  // Site ("JOINT.end") in file order, with its parent (an earlier joint; -1 for a ROOT), its
+  // OFFSET and the clip channels its CHANNELS line declares, in that order.
+  struct Joint {
+    std::string name;
+    int parent = -1;
+    std::array<double, 3> offset = {0, 0, 0};
+    std::vector<size_t> channels;
+  };
+  std::vector<Joint> joints;
+
   std::vector<std::string> header_lines;  // "HIERARCHY" .. "MOTION", verbatim.
   std::string frames_label = "Frames:";   // The "Frames:" line up to its number.
   int64_t declared_frames = 0;            // What "Frames:" said (may differ from the lines read).

@@ -10,9 +10,7 @@
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/match.h"
-#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
-#include "absl/strings/str_split.h"
 #include "absl/strings/string_view.h"
 #include "client/formats/amc_format.h"
 #include "client/formats/asf_skeleton.h"
@@ -54,7 +52,7 @@ Matrix AxisRotation(int axis, double angle) {
 
 Matrix Transpose(const Matrix& m) { return {m[0], m[3], m[6], m[1], m[4], m[7], m[2], m[5], m[8]}; }
 
-// "Xrotation" / "rx" / "TX": the axis of a channel's last-but-one or only letter.
+// The axis a letter names: x, y or z in either case ("Xrotation"'s X, "rx"'s x).
 std::optional<int> AxisOfLetter(char letter) {
   switch (absl::ascii_tolower(letter)) {
     case 'x':
@@ -67,55 +65,27 @@ std::optional<int> AxisOfLetter(char letter) {
   return std::nullopt;
 }
 
-// BVH: the hierarchy text kept in the layout, walked as the reader did.
-absl::StatusOr<Figure> BvhFigure(const MocapClip& clip, const BvhLayout& layout) {
+// BVH: the hierarchy the reader kept. A channel's kind (the reader's) says rotation or
+// position, its name's first letter after the joint ("Xrotation") the axis.
+Figure BvhFigure(const MocapClip& clip, const BvhLayout& layout) {
   Figure figure;
   figure.kind = Figure::Kind::kSkeleton;
-  const std::map<std::string, int> channel = ChannelIndex(clip);
-  std::vector<int> open;  // The nodes whose braces are open.
-  std::optional<FigureNode> pending;
-  auto commit = [&] {
-    if (pending.has_value()) {
-      figure.nodes.push_back(std::move(*pending));
-      open.push_back(static_cast<int>(figure.nodes.size()) - 1);
-      pending.reset();
-    }
-  };
-  for (const std::string& line : layout.header_lines) {
-    std::vector<absl::string_view> words =
-        absl::StrSplit(line, absl::ByAnyChar(" \t\r"), absl::SkipEmpty());
-    if (words.empty()) continue;
-    if (words[0] == "ROOT" || words[0] == "JOINT" || words[0] == "End") {
-      commit();
-      FigureNode node;
-      node.parent = open.empty() ? -1 : open.back();
-      node.name = words[0] == "End"
-                      ? absl::StrCat(open.empty() ? "" : figure.nodes[open.back()].name, ".end")
-                      : (words.size() > 1 ? std::string(words[1]) : "");
-      pending = std::move(node);
-    } else if (words[0] == "{") {
-      commit();
-    } else if (words[0] == "}") {
-      commit();
-      if (!open.empty()) open.pop_back();
-    } else if (words[0] == "OFFSET" && !open.empty() && words.size() >= 4) {
-      FigureNode& node = figure.nodes[open.back()];
-      for (int k = 0; k < 3; ++k) (void)absl::SimpleAtod(words[k + 1], &node.offset[k]);
-    } else if (words[0] == "CHANNELS" && !open.empty()) {
-      FigureNode& node = figure.nodes[open.back()];
-      for (size_t w = 2; w < words.size(); ++w) {
-        const auto found = channel.find(absl::StrCat(node.name, ".", words[w]));
-        const std::optional<int> axis = AxisOfLetter(words[w][0]);
-        if (found == channel.end() || !axis.has_value()) continue;
-        if (absl::EndsWithIgnoreCase(words[w], "rotation")) {
-          node.rotations.push_back({found->second, *axis, kDegree});
-        } else if (absl::EndsWithIgnoreCase(words[w], "position")) {
-          node.translations.push_back({found->second, *axis, 1.0});
-        }
+  for (const BvhLayout::Joint& joint : layout.joints) {
+    FigureNode& node = figure.nodes.emplace_back();
+    node.name = joint.name;
+    node.parent = joint.parent;
+    node.offset = joint.offset;
+    for (size_t c : joint.channels) {
+      const MocapChannel& channel = clip.channels[c];
+      const std::optional<int> axis = AxisOfLetter(channel.name[joint.name.size() + 1]);
+      if (!axis.has_value()) continue;
+      if (channel.kind == v1::CHANNEL_KIND_ROTATION_DEGREES) {
+        node.rotations.push_back({static_cast<int>(c), *axis, kDegree});
+      } else if (channel.kind == v1::CHANNEL_KIND_POSITION) {
+        node.translations.push_back({static_cast<int>(c), *axis, 1.0});
       }
     }
   }
-  commit();
   return figure;
 }
 

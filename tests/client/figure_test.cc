@@ -4,6 +4,7 @@
 // scipy in tests/cli/report_test.py.
 #include "client/formats/figure.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <string>
@@ -89,6 +90,28 @@ TEST(FigureTest, BvhJointsAndEndSitesWithTheirOffsetsAndChannelsInOrder) {
   ASSERT_EQ(figure.nodes[3].rotations.size(), 1u);
   EXPECT_EQ(figure.nodes[3].rotations[0].channel, 9);
   EXPECT_EQ(figure.nodes[3].rotations[0].axis, 0);
+}
+
+TEST(FigureTest, BvhHierarchyIsTheReadersWhereverItsLinesBreak) {
+  // The reader's tokens may share lines ("JOINT Chest { OFFSET ..."): the same figure.
+  ScratchDir dir;
+  const MocapClip apart = ValueOrFail(ReadClip(dir.Write("a.bvh", kBvh)));
+  std::string text = kBvh;
+  const size_t motion = text.find("MOTION");
+  std::string head = text.substr(0, motion);
+  std::replace(head.begin(), head.end(), '\n', ' ');
+  const MocapClip together =
+      ValueOrFail(ReadClip(dir.Write("b.bvh", "HIERARCHY\n" + head.substr(10) + "\n" +
+                                                  text.substr(motion))));
+  const Figure a = ValueOrFail(FigureOf(apart)), b = ValueOrFail(FigureOf(together));
+  ASSERT_EQ(b.nodes.size(), a.nodes.size());
+  for (size_t i = 0; i < a.nodes.size(); ++i) {
+    EXPECT_EQ(b.nodes[i].name, a.nodes[i].name);
+    EXPECT_EQ(b.nodes[i].parent, a.nodes[i].parent);
+    EXPECT_EQ(b.nodes[i].offset, a.nodes[i].offset);
+    EXPECT_EQ(b.nodes[i].rotations.size(), a.nodes[i].rotations.size());
+    EXPECT_EQ(b.nodes[i].translations.size(), a.nodes[i].translations.size());
+  }
 }
 
 // A root, a bone along -y of length 2 with its axis turned 90 degrees about z, and a child.
